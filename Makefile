@@ -1,0 +1,114 @@
+# kiwi: `make demo` and `make test` on a fresh Debian machine; both install what they need.
+# Firmware sources and flags come from platformio.ini (tools/pio_env.py), never from here.
+
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+VPY := $(VENV)/bin/python
+BUILD := build
+PIO_ENV = $(PYTHON) tools/pio_env.py
+
+ARDUINO_AVR := /usr/share/arduino/hardware/arduino/avr
+ARDUINO_CORE := $(ARDUINO_AVR)/cores/arduino
+ARDUINO_VARIANT := $(ARDUINO_AVR)/variants/mega
+# Debian's arduino-core-avr 1.8.7, as the Arduino IDE defines it.
+ARDUINO_VERSION := 10807
+DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config doctest-dev g++ make
+
+BUILD_ID := $(shell printf '%d' 0x$$(git rev-parse --short=8 HEAD 2>/dev/null || echo 0))
+
+.PHONY: all deps venv firmware firmware-test test pytest demo bench clean
+
+all: firmware
+
+# Debian packages: installed when missing and we are root; otherwise name what is missing.
+deps:
+	@missing=$$(for p in $(DEBIAN_PACKAGES); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    echo "installing Debian packages: $$missing"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing >/dev/null; \
+	  else \
+	    echo "missing Debian packages (run as root or: sudo apt-get install $$missing)"; exit 1; \
+	  fi; \
+	fi
+
+venv: $(VENV)/.installed
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(VPY) -m pip install -q --upgrade pip
+	$(VPY) -m pip install -q -e '.[test]'
+	touch $@
+
+# ---- AVR firmware: one image per environment of platformio.ini -------------------------------
+
+# $(call avr_image,ENV) defines the rules that build build/ENV/firmware.{elf,hex}.
+define avr_image
+$(1)_DIR := $(BUILD)/$(1)
+$(1)_MCU := $$(shell $(PIO_ENV) $(1) board_build.mcu)
+$(1)_FCPU := $$(shell $(PIO_ENV) $(1) board_build.f_cpu)
+$(1)_FLAGS := $$(shell $(PIO_ENV) $(1) build_flags)
+$(1)_SRCS := $$(shell $(PIO_ENV) $(1) --list)
+$(1)_BOARD := -mmcu=$$($(1)_MCU) -DF_CPU=$$($(1)_FCPU) -DARDUINO=$(ARDUINO_VERSION) -DARDUINO_AVR_MEGA2560 -DARDUINO_ARCH_AVR
+$(1)_COMMON := $$($(1)_BOARD) -Os -ffunction-sections -fdata-sections -flto -I$(ARDUINO_CORE) -I$(ARDUINO_VARIANT)
+$(1)_CXX := $$($(1)_COMMON) -fno-exceptions -fno-threadsafe-statics -DDECIMAL_DIG=__DECIMAL_DIG__
+$(1)_OBJS := $$(patsubst %,$$($(1)_DIR)/%.o,$$($(1)_SRCS))
+
+$$($(1)_DIR)/firmware/%.cpp.o: firmware/%.cpp $$(wildcard firmware/include/*.h firmware/src/avr/*.h) platformio.ini
+	@mkdir -p $$(@D)
+	@echo "  AVR $$<"
+	@avr-g++ $$($(1)_CXX) $$($(1)_FLAGS) -DKIWI_BUILD_ID=$(BUILD_ID)UL -Ifirmware/include -c $$< -o $$@
+
+$$($(1)_DIR)/core.a: platformio.ini
+	@mkdir -p $$($(1)_DIR)/core
+	@for f in $(ARDUINO_CORE)/*.c; do avr-gcc $$($(1)_COMMON) -std=gnu11 -c $$$$f -o $$($(1)_DIR)/core/$$$$(basename $$$$f).o || exit 1; done
+	@for f in $(ARDUINO_CORE)/*.cpp; do avr-g++ $$($(1)_CXX) -std=gnu++11 -c $$$$f -o $$($(1)_DIR)/core/$$$$(basename $$$$f).o || exit 1; done
+	@for f in $(ARDUINO_CORE)/*.S; do avr-gcc $$($(1)_BOARD) -x assembler-with-cpp -flto -c $$$$f -o $$($(1)_DIR)/core/$$$$(basename $$$$f).o || exit 1; done
+	@rm -f $$@ && avr-gcc-ar rcs $$@ $$($(1)_DIR)/core/*.o
+
+$$($(1)_DIR)/firmware.elf: $$($(1)_OBJS) $$($(1)_DIR)/core.a
+	@echo "  LINK $$@"
+	@avr-gcc $$($(1)_BOARD) -Os -flto -fuse-linker-plugin -Wl,--gc-sections -o $$@ $$($(1)_OBJS) $$($(1)_DIR)/core.a -lm
+
+$$($(1)_DIR)/firmware.hex: $$($(1)_DIR)/firmware.elf
+	@avr-objcopy -O ihex -R .eeprom $$< $$@
+endef
+
+AVR_ENVS := megaatmega2560 megaatmega2560_115200 megaatmega2560_raw
+$(foreach env,$(AVR_ENVS),$(eval $(call avr_image,$(env))))
+
+firmware: deps $(foreach env,$(AVR_ENVS),$(BUILD)/$(env)/firmware.hex)
+	@for env in $(AVR_ENVS); do \
+	  echo "== $$env: $(BUILD)/$$env/firmware.hex"; \
+	  avr-size -C --mcu=atmega2560 $(BUILD)/$$env/firmware.elf | grep -E 'Program|Data'; \
+	done
+
+# ---- Native unit tests of the portable core (the [env:native] of platformio.ini) -------------
+
+NATIVE_FLAGS := $(shell $(PIO_ENV) native build_flags)
+NATIVE_SRCS := $(shell $(PIO_ENV) native --list)
+NATIVE_TEST_DIR := $(shell $(PIO_ENV) platformio test_dir)
+NATIVE_TESTS := $(wildcard $(NATIVE_TEST_DIR)/test_core/*.cpp)
+NATIVE_BIN := $(BUILD)/native/test_core
+# The native tests also run under the address and undefined-behaviour sanitizers.
+SANITIZE := -O1 -g -fsanitize=address,undefined -fno-sanitize-recover=all
+
+$(NATIVE_BIN): $(NATIVE_SRCS) $(NATIVE_TESTS) $(wildcard firmware/include/*.h $(NATIVE_TEST_DIR)/test_core/*.h) platformio.ini
+	@mkdir -p $(@D)
+	g++ $(NATIVE_FLAGS) $(SANITIZE) -Ifirmware/include -I/usr/include/doctest $(NATIVE_SRCS) $(NATIVE_TESTS) -o $@
+
+firmware-test: deps $(NATIVE_BIN)
+	$(NATIVE_BIN)
+
+# ---- Everything ------------------------------------------------------------------------------
+
+pytest: venv
+	$(VPY) -m pytest -q tests
+
+test: firmware-test firmware pytest
+
+demo: firmware venv
+	$(VPY) tools/protocol_budget.py
+
+clean:
+	rm -rf $(BUILD)

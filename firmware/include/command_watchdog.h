@@ -1,0 +1,37 @@
+// Safety stop logic: neutral at boot, on STOP, and when motion commands stop arriving.
+#pragma once
+#include <stdint.h>
+
+namespace kiwi {
+
+// Only motion commands (SET, SET_REPORT) feed it: a host stuck polling REPORT must not keep
+// the robot driving on stale targets.
+class CommandWatchdog {
+ public:
+  explicit CommandWatchdog(uint32_t timeout_us) : timeout_us_(timeout_us), last_us_(0), armed_(false), stops_(0) {}
+
+  void feed(uint32_t now_us) {
+    last_us_ = now_us;
+    armed_ = true;
+  }
+  void stop() { armed_ = false; }
+
+  // True exactly once when the timeout elapses; the caller then forces neutral.
+  bool expired(uint32_t now_us) {
+    if (!armed_ || static_cast<uint32_t>(now_us - last_us_) < timeout_us_) return false;
+    armed_ = false;
+    ++stops_;
+    return true;
+  }
+
+  bool holding() const { return !armed_; }
+  uint16_t timeout_stops() const { return stops_; }
+
+ private:
+  uint32_t timeout_us_;
+  uint32_t last_us_;
+  bool armed_;
+  uint16_t stops_;
+};
+
+}  // namespace kiwi

@@ -1,0 +1,1 @@
+"""kiwi host: protocol codec, serial link, kinematics, controllers, planner and the CLI."""
