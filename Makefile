@@ -109,6 +109,10 @@ test: firmware-test firmware pytest
 
 demo: firmware venv
 	$(VPY) tools/protocol_budget.py
+	$(VPY) tools/demo.py
+
+bench: venv
+	$(VPY) tools/bench.py
 
 clean:
 	rm -rf $(BUILD)

@@ -1,0 +1,214 @@
+"""The host's end of the serial link: pyserial port, identify handshake, unwrapped telemetry, statistics."""
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+
+import serial
+
+from host.protocol import frames as fr
+from host.protocol import messages as msg
+
+TICK_S = msg.TIME_UNIT_US * 1e-6
+WRAP_S = msg.TIME_WRAP_TICKS * TICK_S
+
+
+class LinkError(Exception):
+    """A problem with the link, in one line that names the port."""
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One STATE frame, unwrapped: MCU time t_mcu_s of the sample, cumulative counts."""
+    t_mcu_s: float
+    t_host_s: float
+    counts: tuple[int, int, int]
+    ack_seq: int
+    flags: int
+    sonar: msg.SonarReading
+    new_sonar: bool
+
+    @property
+    def holding(self) -> bool:
+        return bool(self.flags & msg.FLAG_HOLDING)
+
+
+@dataclass
+class LinkStats:
+    bytes_in: int = 0
+    bytes_out: int = 0
+    frames_in: int = 0
+    frames_out: int = 0
+    states: int = 0
+    lost_states: int = 0  # from MCU timestamps: STATE frames that never arrived
+    latencies_s: deque = field(default_factory=lambda: deque(maxlen=2000))
+
+    def summary(self, decoder: fr.FrameDecoder) -> dict:
+        c = decoder.counters
+        lat = sorted(self.latencies_s)
+        pick = (lambda q: round(lat[min(len(lat) - 1, int(q * len(lat)))] * 1000, 2)) if lat else (lambda q: None)
+        return dict(bytes_in=self.bytes_in, bytes_out=self.bytes_out, frames_in=self.frames_in,
+                    frames_out=self.frames_out, states=self.states, lost_states=self.lost_states,
+                    lost_frames_by_seq=c.lost_frames, crc_errors=c.crc_errors, bad_headers=c.bad_headers,
+                    junk_bytes=c.junk_bytes, ack_latency_ms_p50=pick(0.5), ack_latency_ms_p95=pick(0.95))
+
+
+class Link:
+    """Owns a pyserial-like port. In lockstep emulation the port carries a virtual clock
+    (`port.clock`), and every timeout here runs on it; otherwise on time.monotonic."""
+
+    def __init__(self, port, name: str | None = None):
+        self.port = port
+        self.name = name or getattr(port, "name", None) or getattr(port, "port", "?")
+        self.clock = getattr(port, "clock", time.monotonic)
+        self.decoder = fr.FrameDecoder(fr.UPLINK)
+        self.stats = LinkStats()
+        self.identify: msg.Identify | None = None
+        self._seq = 1  # the MCU acknowledges 0 before any command: start elsewhere to see the change
+        self._sent_at: dict[int, float] = {}
+        self._last_ack: int | None = None
+        self._ticks_total: int | None = None
+        self._last_ticks = 0
+        self._last_host = 0.0
+        self._counts: list[int] | None = None
+        self._raw_counts = (0, 0, 0)
+        self._sonar_counter: int | None = None
+        self._pending: deque = deque(maxlen=512)  # events not yet asked for
+        self._period_s = 0.015
+
+    @classmethod
+    def open(cls, url: str, baud: int = 9600) -> Link:
+        try:
+            port = serial.serial_for_url(url, baudrate=baud, timeout=0.05, write_timeout=1.0)
+        except (serial.SerialException, ValueError, OSError) as exc:
+            raise LinkError(f"cannot open port {url}: {exc}") from None
+        return cls(port, url)
+
+    def close(self) -> None:
+        try:
+            self.port.close()
+        except (serial.SerialException, OSError):
+            pass
+
+    # ---- sending -------------------------------------------------------------------------
+    def _write(self, frame_bytes: bytes) -> int:
+        seq = self._seq
+        self._seq = (self._seq + 1) & 0x0F
+        try:
+            self.port.write(frame_bytes)
+        except (serial.SerialException, OSError) as exc:
+            raise LinkError(f"write to {self.name} failed: {exc}") from None
+        self._sent_at[seq] = self.clock()
+        self.stats.bytes_out += len(frame_bytes)
+        self.stats.frames_out += 1
+        return seq
+
+    def send_targets(self, targets, report: bool = False) -> int:
+        return self._write(msg.encode_set(self._seq, targets, report))
+
+    def stop(self) -> int:
+        return self._write(msg.encode_stop(self._seq))
+
+    def request_stats(self) -> int:
+        return self._write(msg.encode_stats(self._seq))
+
+    def set_period(self, period_ms: int) -> int:
+        return self._write(msg.encode_set_period(self._seq, period_ms))
+
+    # ---- receiving -----------------------------------------------------------------------
+    def poll(self) -> list:
+        """Reads what the port has; returns Samples, Identify and stats dicts in arrival order."""
+        try:
+            waiting = self.port.in_waiting
+            data = self.port.read(max(1, waiting))
+        except (serial.SerialException, OSError) as exc:
+            raise LinkError(f"read from {self.name} failed: {exc}") from None
+        if not data:
+            return []
+        now = self.clock()
+        self.stats.bytes_in += len(data)
+        events = []
+        for frame in self.decoder.feed(data):
+            self.stats.frames_in += 1
+            try:
+                events.append(self._event(frame, now))
+            except ValueError:
+                continue
+        return events
+
+    def _event(self, frame: fr.Frame, now: float):
+        if frame.type == fr.Type.IDENTIFY:
+            self.identify = msg.Identify.from_payload(frame.payload)
+            if self.identify.telemetry_period_ms:
+                self._period_s = self.identify.telemetry_period_ms / 1000.0
+            return self.identify
+        if frame.type == fr.Type.STATS:
+            return msg.decode_stats(frame.payload)
+        return self._sample(msg.State.from_payload(frame.payload), now)
+
+    def _sample(self, state: msg.State, now: float) -> Sample:
+        if self._ticks_total is None:
+            self._ticks_total = state.time_ticks
+            self._counts = list(state.encoder_counts)
+        else:
+            delta = (state.time_ticks - self._last_ticks) & 0xFFFF
+            wraps = max(0, round((now - self._last_host - delta * TICK_S) / WRAP_S))
+            step_ticks = delta + wraps * msg.TIME_WRAP_TICKS
+            self._ticks_total += step_ticks
+            missed = round(step_ticks * TICK_S / self._period_s) - 1
+            self.stats.lost_states += max(0, missed)
+            for i, raw in enumerate(state.encoder_counts):
+                self._counts[i] += ((raw - self._raw_counts[i] + 0x8000) & 0xFFFF) - 0x8000
+        self._last_ticks, self._last_host, self._raw_counts = state.time_ticks, now, state.encoder_counts
+        self.stats.states += 1
+        if self._last_ack is not None and state.ack_seq != self._last_ack and state.ack_seq in self._sent_at:
+            self.stats.latencies_s.append(now - self._sent_at.pop(state.ack_seq))
+        self._last_ack = state.ack_seq
+        new_sonar = state.sonar.sensor is not None and state.sonar.counter != self._sonar_counter
+        self._sonar_counter = state.sonar.counter
+        return Sample(self._ticks_total * TICK_S, now, tuple(self._counts), state.ack_seq, state.flags,
+                      state.sonar, new_sonar)
+
+    def wait_for(self, kind, timeout_s: float):
+        """The oldest unread event of a type (Sample, msg.Identify or dict), or None after timeout_s."""
+        deadline = self.clock() + timeout_s
+        while True:
+            for i, event in enumerate(self._pending):
+                if isinstance(event, kind):
+                    del self._pending[i]
+                    return event
+            self._pending.extend(self.poll())
+            if self.clock() >= deadline and not any(isinstance(e, kind) for e in self._pending):
+                return None
+
+    def next_sample(self, timeout_s: float = 0.1) -> Sample | None:
+        return self.wait_for(Sample, timeout_s)
+
+    def latest_sample(self, timeout_s: float = 0.1) -> Sample | None:
+        """Waits for a sample, then skips to the newest one already received (counts are
+        cumulative, so skipped samples lose nothing)."""
+        sample = self.wait_for(Sample, timeout_s)
+        if sample is None:
+            return None
+        self._pending.extend(self.poll())
+        newer = [e for e in self._pending if isinstance(e, Sample)]
+        for e in newer:
+            self._pending.remove(e)
+        return newer[-1] if newer else sample
+
+    def connect(self, timeout_s: float = 1.0, attempts: int = 3) -> msg.Identify:
+        """The identify handshake; refuses a protocol version this host does not speak."""
+        for _ in range(attempts):
+            self._write(msg.encode_identify(self._seq))
+            ident = self.wait_for(msg.Identify, timeout_s)
+            if ident is not None:
+                if ident.protocol_version != fr.PROTOCOL_VERSION:
+                    raise LinkError(f"{self.name} speaks protocol version {ident.protocol_version}; "
+                                    f"this host speaks version {fr.PROTOCOL_VERSION} (update the firmware or the host)")
+                return ident
+        raise LinkError(f"no answer from {self.name} within {attempts * timeout_s:g} s "
+                        "(is the robot on, the port right, the baud rate right?)")
+
+    def summary(self) -> dict:
+        return self.stats.summary(self.decoder)

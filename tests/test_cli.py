@@ -1,0 +1,68 @@
+"""The kiwi CLI on bad input: one clear line on stderr, a non-zero exit, never a traceback."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+
+def kiwi(*args, timeout=60):
+    return subprocess.run([sys.executable, "-m", "host.cli", *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.parametrize("args, expect", [
+    (["drive", "--port", "/dev/does-not-exist", "--vx", "0.1", "--for", "1"], "cannot open port /dev/does-not-exist"),
+    (["info", "--port", "loop://", "--timeout", "0.05"], "no answer from loop://"),
+    (["info", "--port", "emu://no-such-world"], "no-such-world"),
+    (["drive", "--port", "emu://empty", "--vx", "abc", "--for", "1"], "invalid float value: 'abc'"),
+    (["drive", "--port", "emu://empty", "--vx", "0.1", "--for", "-1"], "duration = -1 s must be within"),
+    (["drive", "--port", "emu://empty", "--vx", "nan", "--for", "1"], "vx = nan must be within"),
+    (["drive", "--port", "emu://empty", "--legs", "1,2,3"], "not four numbers"),
+    (["drive", "--port", "emu://empty", "--vx", "0.1", "--for", "1", "--plot", "x.txt"], "must end in .png"),
+    (["drive", "--port", "emu://empty", "--vx", "0.1", "--for", "1", "--log", "x.txt"], "must end in .jsonl or .csv"),
+    (["drive", "--port", "emu://empty?bogus=1", "--vx", "0.1", "--for", "1"], "unknown emu:// option 'bogus'"),
+    (["wheels", "--vx", "inf"], "--vx must be a finite number"),
+    (["wheels", "--robot", "/nonexistent/robot.toml"], "robot.toml"),
+    (["emulate", "--world", "/nonexistent/world.toml", "--for", "0.1"], "world.toml"),
+    (["emulate", "--loss", "2", "--for", "0.1"], "--loss = 2 must be within"),
+    (["teleport"], "invalid choice: 'teleport'"),
+])
+def test_bad_input_is_one_line_and_a_nonzero_exit(args, expect):
+    result = kiwi(*args)
+    assert result.returncode != 0
+    assert "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert expect in lines[0]
+
+
+def test_a_bad_robot_file_names_the_key(tmp_path):
+    bad = tmp_path / "robot.toml"
+    bad.write_text((__import__("pathlib").Path(__file__).parents[1] / "config" / "robot.toml").read_text()
+                   .replace("mass_kg = 12.0", "mass_kg = -3.0"))
+    result = kiwi("wheels", "--vx", "0.1", "--robot", str(bad))
+    assert result.returncode == 2 and "body.mass_kg" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_drive_in_lockstep_writes_log_and_plot(tmp_path):
+    log, plot = tmp_path / "run.jsonl", tmp_path / "run.png"
+    result = kiwi("drive", "--port", "emu://empty?seed=1", "--legs", "0.3,0,0,1;0,0.3,0,1", "--log", str(log),
+                  "--plot", str(plot), "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["collisions"] == 0
+    assert report["error_odometry_vs_truth_m"] < 0.01
+    assert report["error_truth_vs_commanded_m"] < 0.06
+    rows = [json.loads(line) for line in log.read_text().splitlines()]
+    assert len(rows) > 120 and {"true_x_m", "odom_x_m", "cmd_x_m", "target1"} <= set(rows[0])
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_info_reports_identity_and_statistics():
+    result = kiwi("info", "--port", "emu://empty?seed=1", "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["protocol"] == 1 and report["telemetry_period_ms"] == 15
+    assert report["measured_period_ms"] == pytest.approx(15.0, abs=0.1)
+    assert report["mcu"]["frames_ok"] >= 2
+    assert report["holding"] is True
