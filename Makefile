@@ -13,11 +13,11 @@ ARDUINO_CORE := $(ARDUINO_AVR)/cores/arduino
 ARDUINO_VARIANT := $(ARDUINO_AVR)/variants/mega
 # Debian's arduino-core-avr 1.8.7, as the Arduino IDE defines it.
 ARDUINO_VERSION := 10807
-DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config doctest-dev g++ make
+DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config doctest-dev gcc g++ make
 
 BUILD_ID := $(shell printf '%d' 0x$$(git rev-parse --short=8 HEAD 2>/dev/null || echo 0))
 
-.PHONY: all deps venv firmware firmware-test test pytest demo bench clean
+.PHONY: all deps venv firmware firmware-test fil test pytest demo bench bench-fil clean
 
 all: firmware
 
@@ -100,12 +100,23 @@ $(NATIVE_BIN): $(NATIVE_SRCS) $(NATIVE_TESTS) $(wildcard firmware/include/*.h $(
 firmware-test: deps $(NATIVE_BIN)
 	$(NATIVE_BIN)
 
+# ---- Firmware in the loop: the AVR image under simavr (docs/firmware-in-the-loop.md) ---------
+
+FIL_BIN := $(BUILD)/fil/kiwi_fil
+FIL_SRCS := $(wildcard sim_device/fil/*.c)
+
+$(FIL_BIN): $(FIL_SRCS) $(wildcard sim_device/fil/*.h)
+	@mkdir -p $(@D)
+	gcc -std=gnu11 -O2 -Wall -Wextra $$(pkg-config --cflags simavr) $(FIL_SRCS) -o $@ $$(pkg-config --libs simavr) -lelf -lutil
+
+fil: deps $(FIL_BIN)
+
 # ---- Everything ------------------------------------------------------------------------------
 
 pytest: venv
 	$(VPY) -m pytest -q tests
 
-test: firmware-test firmware pytest
+test: firmware-test firmware fil pytest
 
 demo: firmware venv
 	$(VPY) tools/protocol_budget.py
@@ -113,6 +124,10 @@ demo: firmware venv
 
 bench: venv
 	$(VPY) tools/bench.py
+	$(VPY) tools/bench_control.py
+
+bench-fil: firmware fil venv
+	$(VPY) tools/bench_fil.py
 
 clean:
 	rm -rf $(BUILD)

@@ -5,7 +5,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = ("wheels", "info", "drive", "emulate")
+SUBCOMMANDS = ("wheels", "info", "drive", "emulate", "run", "eval", "demo", "cloud", "study")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -26,14 +26,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     from host.commands import CliError
+    from host.control.config import ControllerConfigError
+    from host.control.lmi import LmiInfeasible
     from host.link import LinkError
+    from host.planner.trajectory import TrajectoryError
     from host.robot import RobotConfigError
     from sim_device.world import WorldError
 
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (CliError, LinkError, RobotConfigError, WorldError) as exc:
+    except (CliError, LinkError, RobotConfigError, WorldError, ControllerConfigError, TrajectoryError,
+            LmiInfeasible) as exc:
         sys.stderr.write(f"kiwi {args.command}: {exc}\n")
         return 2
     except KeyboardInterrupt:

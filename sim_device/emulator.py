@@ -1,6 +1,7 @@
 """The emulated robot on a virtual clock: firmware model, physics, sonars and both link directions."""
 from __future__ import annotations
 
+import math
 import random
 import tomllib
 from dataclasses import dataclass, field
@@ -29,7 +30,10 @@ class EmulatorConfig:
     motor_overrides: dict = field(default_factory=dict)  # e.g. gain, dead_zone_steps, noise_std
     plant_overrides: dict = field(default_factory=dict)  # e.g. mu, slip_fraction
     sonar_overrides: dict = field(default_factory=dict)
+    encoder_noise_counts: float = 0.0  # edge jitter: standard deviation of the reported count, in counts
     firmware: FirmwareParams | None = None
+    firmware_elf: str | Path | None = None  # run this AVR image under simavr in place of FirmwareModel
+    firmware_gdb_port: int | None = None  # with firmware_elf: wait for avr-gdb on this TCP port
 
 
 def resolve_world(world: str | Path) -> World:
@@ -58,8 +62,17 @@ class Emulator:
                            MotorParams.from_robot_toml(robot_toml, **config.motor_overrides),
                            start.x_m, start.y_m, start.heading_rad, seed=int(rng.random() * 2**31))
         self.sonar = SonarArray.from_robot_toml(robot_toml, **config.sonar_overrides)
-        self.firmware = FirmwareModel(config.firmware or self.default_firmware_params(), self.uplink.send,
-                                      self.uplink.tx_backlog, self._sonar_range_m, lambda: self.plant.counts)
+        self._encoder_rng = random.Random(rng.random())
+        self._encoder_phase = tuple(self._encoder_rng.random() for _ in range(3))
+        if config.firmware_elf:
+            from sim_device.fil_device import FirmwareInTheLoop
+
+            self.firmware = FirmwareInTheLoop(config.firmware_elf, config.firmware or self.default_firmware_params(),
+                                              self.uplink.send, self._sonar_echo_us, lambda: self.plant.pose,
+                                              self._encoder_counts, gdb_port=config.firmware_gdb_port)
+        else:
+            self.firmware = FirmwareModel(config.firmware or self.default_firmware_params(), self.uplink.send,
+                                          self.uplink.tx_backlog, self._sonar_range_m, self._encoder_counts)
         self.now = 0.0
         self.collisions = 0
         self._colliding = False
@@ -72,6 +85,28 @@ class Emulator:
                               sonar_temperature_c=round(r.sonar.temperature_c),
                               sonar_angles_deg=tuple(round(a) for a in r.sonar.angles_deg),
                               wheel_angles_deg=tuple(round(a) for a in r.wheels.angles_deg))
+
+    def _encoder_counts(self) -> tuple[int, int, int]:
+        # Each encoder disc starts at a random phase within a count, as a real one does: with a
+        # phase of exactly zero every wheel turning backwards would read -1 at its first motion.
+        per_rad = self.plant.params.counts_per_rev / (2.0 * math.pi)
+        sigma, phase = self.config.encoder_noise_counts, self._encoder_phase
+        if sigma <= 0.0:
+            return tuple(math.floor(a * per_rad + p) for a, p in zip(self.plant.wheel_angles_rad, phase))
+        gauss = self._encoder_rng.gauss
+        return tuple(math.floor(a * per_rad + p + gauss(0.0, sigma))
+                     for a, p in zip(self.plant.wheel_angles_rad, phase))
+
+    def _sonar_echo_us(self, sensor: int, pose: tuple[float, float, float]) -> float:
+        """The echo pulse the sensor returns from pose (the firmware-in-the-loop's sonar pins)."""
+        x, y, phi = pose
+        return self.sonar.echo_width_us(self.sonar.read(self.world, x, y, phi, sensor, self._sonar_rng))
+
+    def close(self) -> None:
+        """Ends the firmware-in-the-loop harness, if one runs (FirmwareModel needs nothing)."""
+        close = getattr(self.firmware, "close", None)
+        if close is not None:
+            close()
 
     def _sonar_range_m(self, sensor: int) -> float | None:
         x, y, phi = self.plant.pose

@@ -5,10 +5,14 @@
 next byte's arrival: the host runs unmodified, far faster than real time, and the port's
 `clock` is the virtual time its timeouts must use. Options: seed, latency_ms, jitter_ms, loss,
 corrupt (both directions), gain, dead_zone_steps, noise_std (motors), mu, slip_fraction (floor),
-robot (path of a robot TOML).
+encoder_noise (edge jitter, counts),
+robot (path of a robot TOML), firmware (path of an AVR ELF image: run it under simavr in place
+of the Python firmware model, docs/firmware-in-the-loop.md), gdb (with firmware: a TCP port on
+which the image waits for avr-gdb).
 """
 from __future__ import annotations
 
+import math
 import urllib.parse
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
@@ -26,7 +30,8 @@ def config_from_url(url: str) -> EmulatorConfig:
     parts = urllib.parse.urlsplit(url)
     if parts.scheme != "emu":
         raise SerialException(f"expected emu://WORLD[?options], got {url!r}")
-    world = (parts.netloc + parts.path).strip("/") or "empty"
+    # emu://NAME, emu://relative/path.toml, or emu:///absolute/path.toml
+    world = (parts.netloc + parts.path if parts.netloc else parts.path).rstrip("/") or "empty"
     channel, motor, plant, extra = {}, {}, {}, {}
     try:
         for key, values in urllib.parse.parse_qs(parts.query, strict_parsing=bool(parts.query)).items():
@@ -38,10 +43,16 @@ def config_from_url(url: str) -> EmulatorConfig:
                 motor[key] = _MOTOR[key](value)
             elif key in _PLANT:
                 plant[key] = float(value)
+            elif key == "encoder_noise":
+                extra["encoder_noise_counts"] = float(value)
             elif key == "seed":
                 extra["seed"] = int(value)
             elif key == "robot":
                 extra["robot_path"] = value
+            elif key == "firmware":
+                extra["firmware_elf"] = value
+            elif key == "gdb":
+                extra["firmware_gdb_port"] = int(value)
             else:
                 raise SerialException(f"unknown emu:// option {key!r} in {url!r}")
     except ValueError as exc:
@@ -75,9 +86,18 @@ class LockstepPort:
         if not self._buf:
             emu = self.emulator
             deadline = emu.now + (self.timeout or 0.0)
-            arrival = emu.next_host_arrival()
-            emu.advance_to(deadline if arrival is None else min(deadline, arrival))
-            self._collect()
+            # A device that cannot say in advance when its bytes will arrive (the firmware in the
+            # loop hands over each frame only once the AVR has sent it) is polled in small steps.
+            poll_s = getattr(emu.firmware, "lockstep_poll_s", None)
+            while True:
+                arrival = emu.next_host_arrival()
+                t = deadline if arrival is None else min(deadline, arrival)
+                if poll_s:  # on the device's own grid of quanta, not across it
+                    t = min(t, (math.floor(emu.now / poll_s + 1e-6) + 1) * poll_s)
+                emu.advance_to(t)
+                self._collect()
+                if self._buf or not poll_s or emu.now >= deadline:
+                    break
         out = bytes(self._buf[:size])
         del self._buf[:size]
         return out
@@ -107,6 +127,9 @@ class Serial(SerialBase):
 
     def close(self):
         self.is_open = False
+        emulator = getattr(self, "emulator", None)
+        if emulator is not None:
+            emulator.close()
 
     def _reconfigure_port(self):
         pass

@@ -16,9 +16,11 @@ class CommandWatchdog {
   }
   void stop() { armed_ = false; }
 
-  // True exactly once when the timeout elapses; the caller then forces neutral.
+  // True exactly once when the timeout elapses; the caller then forces neutral. The elapsed
+  // time is signed: a command dispatched later in a loop pass feeds a fresher micros() than the
+  // now_us the pass sampled at its start, and that must not read as a 71-minute silence.
   bool expired(uint32_t now_us) {
-    if (!armed_ || static_cast<uint32_t>(now_us - last_us_) < timeout_us_) return false;
+    if (!armed_ || static_cast<int32_t>(now_us - last_us_) < static_cast<int32_t>(timeout_us_)) return false;
     armed_ = false;
     ++stops_;
     return true;

@@ -48,14 +48,16 @@ void SonarScheduler::finish(uint16_t cm) {
 uint8_t SonarScheduler::service(uint32_t now_us) {
   if (sensors_ == 0) return kSonarIdle;
   switch (state_) {
+    // Elapsed times are signed: the ISR may stamp an edge after the main loop sampled now_us
+    // (later in the same pass), and that edge must not read as a 71-minute-old timeout.
     case kWaitRise:
-      if (static_cast<uint32_t>(now_us - trigger_us_) >= KIWI_SONAR_RISE_TIMEOUT_US) {
+      if (static_cast<int32_t>(now_us - trigger_us_) >= static_cast<int32_t>(KIWI_SONAR_RISE_TIMEOUT_US)) {
         finish(kSonarNoEcho);
         earliest_next_us_ = now_us + kRecoveryUs;
       }
       break;
     case kWaitFall:
-      if (static_cast<uint32_t>(now_us - rise_us_) >= KIWI_SONAR_NO_ECHO_US + kFallMarginUs) {
+      if (static_cast<int32_t>(now_us - rise_us_) >= static_cast<int32_t>(KIWI_SONAR_NO_ECHO_US + kFallMarginUs)) {
         finish(kSonarNoEcho);
         earliest_next_us_ = now_us + kRecoveryUs;
       }

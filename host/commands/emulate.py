@@ -29,6 +29,11 @@ def add_parser(subparsers):
                         help="stop after this long (default: until Ctrl-C)")
     parser.add_argument("--truth-log", default=None, metavar="FILE.jsonl",
                         help="write the ground-truth pose every 10 ms of emulated time")
+    parser.add_argument("--firmware", default=None, metavar="FILE.elf",
+                        help="run this AVR image under simavr in place of the Python firmware model "
+                             "(e.g. build/megaatmega2560/firmware.elf; docs/firmware-in-the-loop.md)")
+    parser.add_argument("--gdb", type=int, default=None, metavar="PORT",
+                        help="with --firmware: start halted and wait for avr-gdb on TCP port PORT")
     parser.set_defaults(func=run)
     return parser
 
@@ -44,10 +49,17 @@ def build_emulator(args):
     finite("--corrupt", args.corrupt, 0, 0.99)
     channel = ChannelParams(latency_s=args.latency_ms / 1000, jitter_s=args.jitter_ms / 1000, loss=args.loss,
                             corrupt=args.corrupt)
+    if args.gdb is not None and not args.firmware:
+        raise CliError("--gdb needs --firmware (it debugs the AVR image)")
     config = EmulatorConfig(world=args.world, robot_path=args.robot or DEFAULT_PATH, seed=args.seed,
-                            downlink=channel, uplink=channel)
+                            downlink=channel, uplink=channel, firmware_elf=args.firmware,
+                            firmware_gdb_port=args.gdb)
     try:
         return Emulator(config)
+    except FileNotFoundError as exc:
+        if exc.filename is None:
+            raise CliError(str(exc)) from None
+        raise CliError(f"cannot read {exc.filename}: {exc.strerror}") from None
     except OSError as exc:
         raise CliError(f"cannot read {exc.filename}: {exc.strerror}") from None
 
@@ -72,13 +84,15 @@ def run(args) -> int:
                                         heading_rad=round(phi, 5), collisions=emu.collisions)) + "\n")
             next_truth[0] = emu.now + 0.01
 
-    print(f"kiwi emulator: world {emulator.world.name}, serving on {endpoint.describe()}", flush=True)
+    device = f"firmware image {args.firmware} under simavr" if args.firmware else "Python firmware model"
+    print(f"kiwi emulator: world {emulator.world.name}, {device}, serving on {endpoint.describe()}", flush=True)
     try:
         serve(emulator, endpoint, args.duration, record)
     except KeyboardInterrupt:
         pass
     finally:
         endpoint.close()
+        emulator.close()
         if truth is not None:
             truth.close()
     x, y, phi = emulator.plant.pose

@@ -27,6 +27,24 @@ TEST_CASE("watchdog survives the 32-bit microsecond wrap") {
   CHECK(w.expired(0xFFFFFF00u + 250000u));
 }
 
+TEST_CASE("a command fed after the main loop sampled its time does not trip the stop") {
+  // The loop samples micros() at the start of a pass; a SET dispatched later in that pass
+  // feeds the watchdog with a fresher micros(). Found by the firmware-in-the-loop harness:
+  // every SET was followed by a safety stop in the same pass, so the robot never moved.
+  FakeHal hal;
+  RobotIo io(hal);
+  io.begin(0);
+  hal.now = 1040;
+  const uint8_t go[3] = {200, 60, 127};
+  io.set_targets(go);
+  io.service(1000);
+  uint8_t t[3];
+  REQUIRE(hal.last_targets(t));
+  CHECK(t[0] == 200);
+  CHECK_FALSE(io.holding());
+  CHECK(io.timeout_stops() == 0);
+}
+
 TEST_CASE("boot sends neutral; a set is sent; silence stops the motors at 250 ms") {
   FakeHal hal;
   RobotIo io(hal);

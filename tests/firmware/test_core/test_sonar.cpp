@@ -75,6 +75,23 @@ TEST_CASE("no rise after the trigger, no fall, or a full-length pulse: no echo")
   CHECK(sonar.no_echo_count() == 3);
 }
 
+TEST_CASE("an echo edge stamped after the main loop sampled its time is no timeout") {
+  // The main loop samples micros() at the start of a pass; the pin-change ISR can stamp the
+  // echo's rise later in that pass, before the scheduler runs with the older time. Found by
+  // the firmware-in-the-loop harness: about a third of the pings read as no echo.
+  SonarScheduler sonar(6, 30000, 20);
+  REQUIRE(sonar.service(0) == 0);
+  sonar.triggered(0, 0);
+  sonar.on_edge(1, 800);
+  CHECK(sonar.service(790) == kSonarIdle);
+  CHECK(sonar.active() == 0);  // still timing the echo
+  sonar.on_edge(0, 800 + 2900);
+  sonar.service(800 + 2890);   // the fall, too, stamped after the pass's time
+  sonar.service(800 + 2910);
+  CHECK(sonar.distance_cm(0) == 50);
+  CHECK(sonar.no_echo_count() == 0);
+}
+
 TEST_CASE("edges outside a ping, and the trigger's own falling edge, are ignored") {
   SonarScheduler sonar(6, 30000, 20);
   sonar.on_edge(1, 10);

@@ -1,0 +1,12 @@
+"""The API's route modules, one service each; create_app() includes every module named in ROUTE_MODULES.
+
+Each module defines `router` (a fastapi.APIRouter with its own /v1/... prefix and tag) and reaches
+the shared state through `Depends(service_state)` (host/cloud/service/state.py): the config, the
+map store and the precomputer with its bounded process pool. Heavy work goes to that pool (or a
+pool of the module's own, started in an `on_startup(state)` hook), never into a handler.
+
+Two services will be added the same way: `gains` (controller gain synthesis) and `adaptation`
+(the adaptive law's slow updates from telemetry streamed over a WebSocket).
+"""
+
+ROUTE_MODULES = ("health", "maps", "roadmaps", "updates")

@@ -1,0 +1,1 @@
+"""The roadmap study: kind x size x map x seed on Dask; precompute, bytes, query time, quality, repairs."""

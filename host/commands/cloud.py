@@ -1,0 +1,93 @@
+"""`kiwi cloud serve`: the roadmap service (HTTP + WebSocket, OpenAPI at /docs and /openapi.json)."""
+from __future__ import annotations
+
+import os
+import re
+import sys
+import tomllib
+from pathlib import Path
+
+from host.commands import CliError
+from host.commands.common import finite
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser(
+        "cloud", help="the cloud service: maps and periodically precomputed roadmaps",
+        description="The cloud side of the robot/cloud split (docs/cloud.md).")
+    sub = parser.add_subparsers(dest="cloud_command", required=True, metavar="ACTION")
+    serve = sub.add_parser("serve", help="serve the HTTP and WebSocket API",
+                           description="Serve maps and their roadmaps. Binds to 127.0.0.1 unless told otherwise; "
+                                       "any other address needs a token.")
+    serve.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    serve.add_argument("--port", type=int, default=8000, help="TCP port (default 8000)")
+    serve.add_argument("--token", default=None,
+                       help="require 'Authorization: Bearer TOKEN' on every request (default: $KIWI_CLOUD_TOKEN)")
+    serve.add_argument("--state-dir", default=None, metavar="DIR", help="keep maps here across restarts")
+    serve.add_argument("--map", action="append", default=[], metavar="[ID=]WORLD",
+                       help="load a scenario name or world TOML file as a map at start (repeatable)")
+    serve.add_argument("--refresh-s", type=float, default=60.0,
+                       help="recompute every map's roadmap this often (default 60 s)")
+    serve.add_argument("--max-precomputes", type=int, default=1, help="roadmaps computed at once (default 1)")
+    serve.add_argument("--request-timeout-s", type=float, default=10.0,
+                       help="longest a request may take, body upload included (default 10 s)")
+    serve.add_argument("--head-timeout-s", type=float, default=10.0,
+                       help="a connection's request head must be complete within this (default 10 s)")
+    serve.add_argument("--inject-latency-ms", type=float, default=0.0,
+                       help="test/dev: delay every response by this many ms")
+    serve.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
+    serve.set_defaults(func=run)
+    return parser
+
+
+def _preload(specs: list[str]) -> tuple[tuple[str, dict], ...]:
+    from sim_device.world import scenario_path
+
+    maps = []
+    for spec in specs:
+        map_id, _, world = spec.rpartition("=")
+        path = scenario_path(world)
+        map_id = map_id or Path(world).stem
+        if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", map_id):
+            raise CliError(f"--map {spec}: the map id {map_id!r} must be 1-64 letters, digits, '_' or '-'")
+        try:
+            maps.append((map_id, tomllib.loads(path.read_text(encoding="utf-8"))))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise CliError(f"--map {spec}: cannot read {path}: {exc}") from None
+    return tuple(maps)
+
+
+def run(args) -> int:
+    from host.cloud.service.config import ServiceConfig, is_loopback
+    from host.cloud.service.limits import LimitError
+
+    token = args.token if args.token is not None else os.environ.get("KIWI_CLOUD_TOKEN") or None
+    if not is_loopback(args.host) and not token:
+        raise CliError(f"refusing to listen on {args.host} without a token: anyone who reaches it could change "
+                       "the maps (give --token or KIWI_CLOUD_TOKEN, or bind 127.0.0.1)")
+    if token is not None and len(token) < 16:
+        raise CliError("the token must be at least 16 characters")
+    finite("--port", args.port, 0, 65535)
+    finite("--refresh-s", args.refresh_s, 1, 86400, "s")
+    finite("--max-precomputes", args.max_precomputes, 1, 16)
+    finite("--inject-latency-ms", args.inject_latency_ms, 0, 10000, "ms")
+    finite("--request-timeout-s", args.request_timeout_s, 0.1, 600, "s")
+    finite("--head-timeout-s", args.head_timeout_s, 0.1, 600, "s")
+    config = ServiceConfig(host=args.host, port=args.port, token=token,
+                           state_dir=Path(args.state_dir) if args.state_dir else None, refresh_s=args.refresh_s,
+                           inject_latency_ms=args.inject_latency_ms, request_timeout_s=args.request_timeout_s,
+                           head_timeout_s=args.head_timeout_s, max_concurrent_precomputes=args.max_precomputes,
+                           preload_maps=_preload(args.map))
+    from host.cloud.service.server import serve
+
+    try:
+        serve(config, args.log_level)
+    except LimitError as exc:
+        raise CliError(str(exc)) from None
+    except KeyboardInterrupt:
+        pass
+    except SystemExit as exc:  # uvicorn exits 1 when it cannot bind the port
+        if exc.code:
+            raise CliError(f"cannot listen on {args.host}:{args.port}") from None
+    sys.stderr.write("kiwi cloud: stopped\n")
+    return 0

@@ -1,0 +1,129 @@
+"""`kiwi demo`: the paper's two-obstacle experiment (Fig. 8) on the emulator with FAPC and avoidance."""
+from __future__ import annotations
+
+import json
+import math
+import urllib.parse
+from pathlib import Path
+
+from host.commands import CliError
+
+CRUISE_M_S = 0.5  # issue 5's cruise speed
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser(
+        "demo", help="the paper's two-obstacle experiment on the emulator",
+        description="Straight track 0 -> 4 m with two obstacles on it (scenarios/two_obstacles.toml), followed by "
+                    "the FAPC with sonar avoidance on the lockstep emulator. Prints the result table, writes a PNG and "
+                    "a JSON log.")
+    parser.add_argument("--disturbed", action="store_true",
+                        help="add the controller evaluation's combined disturbances (gain -40%%, dead zone, delay, "
+                             "encoder noise, slip)")
+    parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc"])
+    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--out", default="out/demo", help="directory for demo.png and demo.json")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def run(args) -> int:
+    import sim_device
+    from host.control.config import load_controller_config
+    from host.control.session import ControlSession
+    from host.eval.cases import DISTURBANCES, make_controller
+    from host.link import Link
+    from host.planner import trajectory as tr
+    from host.planner.avoidance import AvoidancePlanner
+    from host.robot import load_robot
+
+    sim_device.register()
+    robot, cfg = load_robot(), load_controller_config()
+    options = {"seed": args.seed, **(DISTURBANCES["combined-40%"].options if args.disturbed else {})}
+    link = Link.open("emu://two_obstacles?" + urllib.parse.urlencode(options))
+    link.connect()
+    emulator = link.port.emulator
+    track = emulator.world.track
+    if track is None:
+        raise CliError("the two_obstacles scenario has no [track]")
+    length = math.dist(track.from_m, track.to_m)
+    accel = robot.limits.max_accel_m_s2
+    reference = tr.line(length, CRUISE_M_S, accel, step_m=0.1)
+    session = ControlSession(link, robot, make_controller(args.controller, robot, cfg), reference, cfg,
+                             origin=emulator.plant.pose, emulator=emulator, settle_s=1.0,
+                             planner_factory=lambda path: AvoidancePlanner(robot, cfg, path, CRUISE_M_S, accel))
+    try:
+        record = session.run()
+    finally:
+        link.close()
+    result = _result(record, session.planner, emulator, robot, track)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "demo.json").write_text(json.dumps(dict(result=result, rows=record.rows,
+                                                   events=[e.__dict__ for e in session.planner.events]), default=str))
+    _plot(out / "demo.png", record, session.planner, emulator, robot)
+    _print(result, args)
+    print(f"wrote {out / 'demo.png'} and {out / 'demo.json'}")
+    return 0
+
+
+def _result(record, planner, emulator, robot, track) -> dict:
+    rows = record.rows
+    truth = [(r["true_x_m"], r["true_y_m"]) for r in rows]
+    goal = track.to_m
+    arrival = next((r["t_s"] for r, p in zip(rows, truth) if math.dist(p, goal) <= 0.03), None)
+    path_length = sum(math.dist(a, b) for a, b in zip(truth, truth[1:]))
+    # After each obstacle: the ground truth's distance from the line when the planner rejoins it.
+    rejoins = [round(100 * abs(cur["true_y_m"]), 2) for prev, cur in zip(rows, rows[1:])
+               if prev.get("mode") == "detour" and cur.get("mode") == "track"]
+    planner_us = sorted(record.planner_us)
+    return dict(time_s=arrival, arrived=arrival is not None, stopped=record.stopped_by,
+                path_length_m=round(path_length, 3), min_clearance_cm=round(100 * min(r["clearance_m"] for r in rows), 2),
+                max_deviation_cm=round(100 * max(abs(p[1]) for p in truth), 1), rejoin_error_cm=rejoins,
+                collisions=emulator.collisions, planner_us_median=round(planner_us[len(planner_us) // 2], 1),
+                planner_us_max=round(planner_us[-1], 1), detours=sum(e.kind == "detour" for e in planner.events))
+
+
+def _print(result: dict, args) -> None:
+    label = "with the combined disturbances" if args.disturbed else "nominal"
+    print(f"the paper's two-obstacle experiment, {args.controller} with avoidance, {label}:")
+    rows = [("time to the end of the track", f"{result['time_s']:.2f} s" if result["time_s"] else "did not arrive"),
+            ("stopped", result["stopped"]), ("path length", f"{result['path_length_m']:.2f} m"),
+            ("minimum surface clearance", f"{result['min_clearance_cm']:.1f} cm"),
+            ("maximum deviation from the line", f"{result['max_deviation_cm']:.1f} cm"),
+            ("distance from the line after each obstacle", ", ".join(f"{e} cm" for e in result["rejoin_error_cm"])),
+            ("collisions", str(result["collisions"])), ("detours", str(result["detours"])),
+            ("planning per control cycle", f"{result['planner_us_median']:.0f} us median, {result['planner_us_max']:.0f} us max")]
+    for name, value in rows:
+        print(f"  {name:<44}{value}")
+
+
+def _plot(path, record, planner, emulator, robot) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
+
+    from host.plot import draw_world
+
+    fig, ax = plt.subplots(figsize=(10, 4), dpi=110)
+    draw_world(ax, emulator.world)
+    xs, ys = zip(*record.path)
+    ax.plot(xs, ys, "k--", lw=1, label="track")
+    for o in planner.obstacles:
+        ax.add_patch(Circle((o.x_m, o.y_m), o.radius_m, fill=False, color="tab:red", ls=":", label=None))
+    if planner.hits:
+        hx, hy = zip(*planner.hits)
+        ax.scatter(hx, hy, s=4, color="tab:red", label="sonar echoes")
+    ax.plot([r["ref_x_m"] for r in record.rows], [r["ref_y_m"] for r in record.rows], color="tab:blue", lw=1,
+            label="reference (with detours)")
+    ax.plot([r["true_x_m"] for r in record.rows], [r["true_y_m"] for r in record.rows], color="tab:green", lw=2,
+            label="actual path")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlim(-0.5, 4.6)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title("two obstacles on a straight track (paper Fig. 8): FAPC with elliptical detours")
+    fig.savefig(path, bbox_inches="tight")
+    plt.close(fig)

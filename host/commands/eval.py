@@ -1,0 +1,104 @@
+"""`kiwi eval`: controllers x scenarios x disturbances on the lockstep emulator; one table, plots, JSON."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from host.commands import CliError
+
+DEFAULT_DISTURBANCES = "none,gain-40%,gain+40%,dead-zone-15%,delay-60ms,encoder-noise,wheel-slip,combined-40%,combined+40%"
+
+
+def add_parser(subparsers):
+    from host.eval.cases import CONTROLLERS, DISTURBANCES, SCENARIOS
+
+    parser = subparsers.add_parser(
+        "eval", help="evaluate the controllers on the emulator",
+        description="Run every controller on every scenario under every disturbance, in lockstep on the "
+                    "emulator, and print one table (RMS and max cross-track error against the ground truth, final "
+                    "error, time, control effort, saturated samples, controller step time).")
+    parser.add_argument("--controllers", default=",".join(CONTROLLERS),
+                        help=f"comma-separated (default {','.join(CONTROLLERS)}; also fapc-nopredict, fapc-noadapt)")
+    parser.add_argument("--scenarios", default=",".join(SCENARIOS), help=f"comma-separated of {', '.join(SCENARIOS)}")
+    parser.add_argument("--disturbances", default=DEFAULT_DISTURBANCES,
+                        help=f"comma-separated of {', '.join(DISTURBANCES)}")
+    parser.add_argument("--seeds", type=int, default=3, help="runs per case, seeds 1..N (default 3)")
+    parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    parser.add_argument("--out", default="out/eval", help="directory for the plots and eval.json")
+    parser.add_argument("--controller-config", default=None, metavar="FILE", help="default config/controller.toml")
+    parser.add_argument("--robot", default=None, metavar="FILE")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def _pick(text: str, known, what: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    for n in names:
+        if n not in known:
+            raise CliError(f"unknown {what} {n!r}; known: {', '.join(known)}")
+    if not names:
+        raise CliError(f"no {what} given")
+    return names
+
+
+def _job(args):
+    import warnings
+
+    from host.control.config import load_controller_config
+    from host.eval.runner import run_case
+    from host.robot import load_robot
+
+    warnings.filterwarnings("ignore")
+    controller, scenario, disturbance, seed, robot_path, cfg_path, gains = args
+    metrics, record, _ = run_case(controller, scenario, disturbance, load_robot(robot_path),
+                                  load_controller_config(cfg_path), seed, gains)
+    return metrics, (record if seed == 1 else None)
+
+
+def run(args) -> int:
+    import multiprocessing
+
+    from host.control.config import load_controller_config
+    from host.control.pdc import synthesize
+    from host.eval.cases import DISTURBANCES, SCENARIOS
+    from host.eval.table import aggregate, format_table, plot_paths, ratio_lines
+    from host.robot import load_robot
+
+    controllers = _pick(args.controllers, ("fapc", "fapc-nopredict", "fapc-noadapt", "pid", "pdc", "open"), "controller")
+    scenarios = _pick(args.scenarios, list(SCENARIOS), "scenario")
+    disturbances = _pick(args.disturbances, list(DISTURBANCES), "disturbance")
+    if not 1 <= args.seeds <= 50 or not 1 <= args.jobs <= 16:
+        raise CliError("--seeds must be 1-50 and --jobs 1-16")
+    robot = load_robot(args.robot)
+    cfg = load_controller_config(args.controller_config)
+    gains = synthesize(robot, cfg)[0] if "pdc" in controllers else None  # the LMIs once, not per run
+    jobs = [(c, s, d, seed, args.robot, args.controller_config, gains)
+            for s in scenarios for d in disturbances for c in controllers for seed in range(1, args.seeds + 1)]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results, records = [], {}
+    with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
+        for i, (metrics, record) in enumerate(pool.imap(_job, jobs), 1):
+            results.append(metrics)
+            if record is not None:
+                records[(metrics["scenario"], metrics["disturbance"], metrics["controller"])] = record
+            if sys.stderr.isatty():
+                sys.stderr.write(f"\reval {i}/{len(jobs)}")
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
+    rows = aggregate(results)
+    print(format_table(rows))
+    print(f"\nmean of seeds 1-{args.seeds}; cross-track error is the distance of the ground-truth position from the "
+          "reference path; time is when the robot settled within 3 cm of the end (or the run's length).")
+    print("\nFAPC against the best baseline (RMS cross-track):")
+    for line in ratio_lines(rows, [d for d in disturbances if d.startswith("combined")] or disturbances):
+        print("  " + line)
+    plots = []
+    for d in disturbances:
+        subset = {(s, c): rec for (s, dd, c), rec in records.items() if dd == d}
+        if subset:
+            plots.append(str(plot_paths(out, subset, f"eval {d}")))
+    (out / "eval.json").write_text(json.dumps(dict(results=results, table=rows), default=str, indent=1))
+    print(f"\nwrote {out / 'eval.json'} and {len(plots)} plots in {out}")
+    return 0

@@ -1,0 +1,112 @@
+"""`kiwi run`: follow a trajectory with a controller on the emulator or a real robot; log, plot, safe stop."""
+from __future__ import annotations
+
+import json
+
+
+from host.commands import CliError
+from host.commands.common import Progress, add_port_options, open_link
+
+
+def add_parser(subparsers):
+    parser = subparsers.add_parser(
+        "run", help="follow a trajectory with a controller",
+        description="Follow a trajectory (line, ellipse, figure8, or a drawn trajectory file) with a controller over "
+                    "--port. The trajectory starts where the robot stands. Ctrl-C or any error stops the motors.")
+    add_port_options(parser)
+    parser.add_argument("--trajectory", default="line", metavar="FILE|line|ellipse|figure8",
+                        help="a built-in name or a CSV/JSON file of drawn points (default line)")
+    parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc", "open", "fapc-nopredict",
+                                                                 "fapc-noadapt"])
+    parser.add_argument("--speed", type=float, default=None, metavar="M_S", help="cruise speed (default 0.3)")
+    parser.add_argument("--controller-config", default=None, metavar="FILE", help="default config/controller.toml")
+    parser.add_argument("--log", default=None, metavar="FILE", help="write a .jsonl or .csv log of every sample")
+    parser.add_argument("--plot", default=None, metavar="FILE.png", help="plot reference, odometry and truth")
+    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    parser.set_defaults(func=run)
+    return parser
+
+
+def load_reference(name: str, speed_m_s: float, robot):
+    from host.planner import trajectory as tr
+    from host.planner.drawn import load_drawn
+
+    accel = robot.limits.max_accel_m_s2 / 2
+    builtins = {"line": lambda: tr.line(2.0, speed_m_s, accel), "ellipse": lambda: tr.ellipse(1.0, 0.6, speed_m_s, accel,
+                center=(-1.0, 0.0)), "figure8": lambda: tr.figure_eight(1.0, speed_m_s, accel)}
+    if name in builtins:
+        return builtins[name]()
+    return load_drawn(name, robot, speed_m_s)
+
+
+def run(args) -> int:
+    from host.control.config import load_controller_config
+    from host.control.session import ControlSession
+    from host.eval.cases import make_controller
+    from host.eval.metrics import summarize
+    from host.planner.trajectory import TrajectoryError
+    from host.robot import load_robot
+    from host.runlog import RunLog
+
+    robot = load_robot(args.robot)
+    cfg = load_controller_config(args.controller_config)
+    speed = 0.3 if args.speed is None else args.speed
+    if not 0.01 <= speed <= robot.limits.max_speed_m_s:
+        raise CliError(f"--speed {speed:g} m/s must be within 0.01-{robot.limits.max_speed_m_s:g} m/s (limits.max_speed_m_s)")
+    try:
+        reference = load_reference(args.trajectory, speed, robot)
+    except TrajectoryError as exc:
+        raise CliError(str(exc)) from None
+    if args.plot and not args.plot.lower().endswith(".png"):
+        raise CliError(f"--plot {args.plot} must end in .png")
+    try:
+        log = RunLog(args.log)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    controller = make_controller(args.controller, robot, cfg)
+    link = open_link(args, robot)
+    emulator = getattr(link.port, "emulator", None)
+    origin = emulator.plant.pose if emulator else (0.0, 0.0, 0.0)
+    progress = Progress(reference.duration_s + 1.0, f"run {args.controller}")
+    session = ControlSession(link, robot, controller, reference, cfg, origin, emulator=emulator,
+                             on_sample=lambda row, cmd, m: log.write(_flat(row)),
+                             on_progress=lambda t, end: progress.update(t))
+    try:
+        record = session.run()
+    finally:
+        progress.close()
+        log.close()
+        link.close()
+    result = summarize(record, reference.duration_s)
+    result.update(controller=args.controller, trajectory=reference.name, link=link.summary(),
+                  collisions=emulator.collisions if emulator else None, source="ground truth" if emulator else "odometry")
+    if args.plot:
+        _plot(args.plot, record, emulator, robot)
+    if args.json:
+        print(json.dumps(result, default=str))
+    else:
+        print(f"{args.controller} on {reference.name} ({reference.length_m:.2f} m, {reference.duration_s:.1f} s): "
+              f"RMS cross-track {result['rms_xtrack_cm']:.2f} cm, max {result['max_xtrack_cm']:.2f} cm, final error "
+              f"{result['final_error_cm']:.2f} cm ({result['source']}); controller step {result['step_us_median']:.0f} us "
+              f"median; {result['saturated']} saturated samples")
+        print("  link: " + ", ".join(f"{k} {v}" for k, v in result["link"].items()))
+    return 0
+
+
+def _flat(row: dict) -> dict:
+    out = dict(row)
+    t = out.pop("targets")
+    out.update(target1=t[0], target2=t[1], target3=t[2])
+    sonar = out.pop("sonar")
+    out.update(sonar_sensor=sonar[0] if sonar else None, sonar_cm=sonar[1] if sonar else None)
+    return out
+
+
+def _plot(path, record, emulator, robot):
+    from host.plot import plot_paths
+
+    paths = {"commanded": record.path, "odometry": [(r["x_m"], r["y_m"]) for r in record.rows]}
+    if emulator:
+        paths["ground truth"] = [(r["true_x_m"], r["true_y_m"]) for r in record.rows]
+    plot_paths(path, paths, "kiwi run", emulator.world if emulator else None, robot.body.radius_m)
+

@@ -1,0 +1,1 @@
+"""Controllers of the kiwi robot: the fuzzy adaptive predictive controller (FAPC) and its baselines."""

@@ -1,0 +1,52 @@
+"""What every controller sees and returns: the measurement of one sample, the reference, the command."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Protocol
+
+
+@dataclass(frozen=True)
+class RefPoint:
+    """The reference at one instant: world pose and world velocity."""
+    x_m: float
+    y_m: float
+    heading_rad: float
+    vx_m_s: float
+    vy_m_s: float
+    wz_rad_s: float
+
+
+ReferenceFn = Callable[[float], RefPoint]
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """One STATE sample as the controller uses it. t_s is the MCU's sampling instant t_k
+    (irregular, <= 15 ms apart); delay_s the estimated time from t_k until a command computed
+    now takes effect on the motors (measured from command acknowledgements)."""
+    t_s: float
+    dt_s: float
+    travel_m: tuple[float, float, float]  # cumulative wheel travel from encoder counts
+    pose: tuple[float, float, float]  # odometry (x, y, heading) at t_s
+    delay_s: float
+
+
+@dataclass
+class Command:
+    targets: tuple[int, int, int]
+    saturated: bool
+    effort: float  # sum of |u| of the three wheels, u in [-1, 1]
+    info: dict = field(default_factory=dict)
+
+
+class Controller(Protocol):
+    name: str
+
+    def reset(self, m: Measurement) -> None: ...
+
+    def step(self, m: Measurement, reference: ReferenceFn) -> Command: ...
+
+
+def wrap_angle(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi

@@ -1,0 +1,106 @@
+"""config/controller.toml, validated at load: ranges, a stable reference model, sane gains."""
+from __future__ import annotations
+
+import math
+import pathlib
+import tomllib
+from dataclasses import dataclass
+
+DEFAULT_PATH = pathlib.Path(__file__).resolve().parents[2] / "config" / "controller.toml"
+
+
+class ControllerConfigError(ValueError):
+    """One line naming the file, the key and what is wrong."""
+
+
+# key -> (low, high, unit); inclusive ranges.
+_RANGES = {
+    "outer.kp_xy": (0.0, 20.0, "1/s"), "outer.ki_xy": (0.0, 20.0, "1/s^2"),
+    "outer.kp_heading": (0.0, 20.0, "1/s"), "outer.ki_heading": (0.0, 20.0, "1/s^2"),
+    "outer.integral_limit_m": (0.0, 2.0, "m"), "outer.integral_limit_rad": (0.0, 3.2, "rad"),
+    "outer.wheel_accel_limit_m_s2": (0.1, 50.0, "m/s^2"),
+    "reference.time_constant_s": (0.005, 5.0, "s"),
+    "lyapunov.q": (1e-6, 1e6, ""),
+    "adaptation.gamma_a": (0.0, 1e4, ""), "adaptation.gamma_b": (0.0, 1e4, ""),
+    "adaptation.gamma_d": (0.0, 1e4, ""),
+    "adaptation.b_min_fraction": (0.01, 1.0, ""), "adaptation.b_max_fraction": (1.0, 100.0, ""),
+    "adaptation.a_max_fraction": (1.0, 100.0, ""), "adaptation.dead_zone_max_steps": (0.0, 120.0, "steps"),
+    "adaptation.min_excitation_fraction": (0.0, 0.5, ""),
+    "adaptation.leakage": (0.0, 100.0, "1/s"), "adaptation.error_dead_band_m_s": (0.0, 1.0, "m/s"),
+    "feedback.ke": (0.0, 200.0, "1/s"), "feedback.ki": (0.0, 2000.0, "1/s^2"),
+    "prediction.initial_delay_s": (0.0, 2.0, "s"), "prediction.max_delay_s": (0.0, 5.0, "s"),
+    "pid.kp": (0.0, 100.0, ""), "pid.ki": (0.0, 1000.0, "1/s"), "pid.kd": (0.0, 10.0, "s"),
+    "pid.integral_limit": (0.0, 1.0, ""),
+    "pdc.decay_rate": (0.0, 100.0, "1/s"),
+    "estimation.learn_noise_s": (0.0, 60.0, "s"),
+    "avoidance.safety_distance_m": (0.1, 3.0, "m"), "avoidance.stop_distance_m": (0.02, 1.0, "m"),
+    "avoidance.assumed_radius_m": (0.01, 2.0, "m"), "avoidance.margin_m": (0.0, 1.0, "m"),
+    "avoidance.rejoin_m": (0.0, 3.0, "m"),
+}
+_LISTS = {"fuzzy.centers"}
+_BOOLS = {"prediction.enabled"}
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    values: dict  # "table.key" -> value
+    source: str
+
+    def __getitem__(self, key: str):
+        return self.values[key]
+
+    @property
+    def fuzzy_centers(self) -> tuple[float, ...]:
+        return tuple(self.values["fuzzy.centers"])
+
+
+def _flatten(data: dict, source: str) -> dict:
+    flat = {}
+    for table, body in data.items():
+        if not isinstance(body, dict):
+            raise ControllerConfigError(f"{source}: {table} must be a table")
+        for key, value in body.items():
+            flat[f"{table}.{key}"] = value
+    return flat
+
+
+def config_from_dict(data: dict, source: str = "<dict>") -> ControllerConfig:
+    flat = _flatten(data, source)
+    known = set(_RANGES) | _LISTS | _BOOLS
+    for key in flat:
+        if key not in known:
+            raise ControllerConfigError(f"{source}: unknown key {key}")
+    for key in sorted(known):
+        if key not in flat:
+            raise ControllerConfigError(f"{source}: {key} is missing")
+    for key, (low, high, unit) in _RANGES.items():
+        value = flat[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise ControllerConfigError(f"{source}: {key} = {value!r} must be a finite number")
+        if not low <= value <= high:
+            raise ControllerConfigError(f"{source}: {key} = {value:g} is out of range {low:g}-{high:g} {unit}".rstrip())
+        flat[key] = float(value)
+    for key in _BOOLS:
+        if not isinstance(flat[key], bool):
+            raise ControllerConfigError(f"{source}: {key} = {flat[key]!r} must be true or false")
+    centers = flat["fuzzy.centers"]
+    if (not isinstance(centers, list) or len(centers) < 2
+            or any(isinstance(c, bool) or not isinstance(c, (int, float)) or not math.isfinite(c) for c in centers)
+            or any(b <= a for a, b in zip(centers, centers[1:])) or abs(centers[0]) > 1.5 or abs(centers[-1]) > 1.5):
+        raise ControllerConfigError(f"{source}: fuzzy.centers = {centers!r} must be >= 2 increasing numbers within +-1.5")
+    if flat["adaptation.b_min_fraction"] >= flat["adaptation.b_max_fraction"]:
+        raise ControllerConfigError(f"{source}: adaptation.b_min_fraction must be below adaptation.b_max_fraction")
+    if flat["prediction.initial_delay_s"] > flat["prediction.max_delay_s"]:
+        raise ControllerConfigError(f"{source}: prediction.initial_delay_s exceeds prediction.max_delay_s")
+    return ControllerConfig(flat, source)
+
+
+def load_controller_config(path=None) -> ControllerConfig:
+    path = pathlib.Path(path) if path else DEFAULT_PATH
+    try:
+        data = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise ControllerConfigError(f"cannot read {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ControllerConfigError(f"{path}: {exc}".splitlines()[0]) from None
+    return config_from_dict(data, str(path))

@@ -1,0 +1,95 @@
+"""The fuzzy adaptive predictive controller (FAPC): outer kinematic loop over three adaptive wheel loops.
+
+One step at sample t_k (docs/control.md maps each line to the paper):
+ 1. observers: wheel speeds at t_k from the quantised travel, with the adapted model;
+ 2. per wheel: reference model (13) to t_k, adaptive laws (18) with the command acting at t_k;
+ 3. prediction: wheel speeds and pose at t_k + H, H the measured sample-to-actuation delay,
+    through the adapted model and the commands already on their way; the reference is taken
+    at t_k + H as well;
+ 4. outer loop: pose error and feedforward at t_k + H -> wheel speed references;
+ 5. per wheel: control law (19) on the predicted speed, dead-zone compensation psi(u),
+    saturation with anti-windup; servo targets.
+"""
+from __future__ import annotations
+
+from host.control.adaptive_wheel import AdaptiveSettings, AdaptiveWheel
+from host.control.base import Command, Measurement, ReferenceFn
+from host.control.lyapunov import lyapunov_p
+from host.control.outer_loop import OuterLoop
+from host.control.wheel_bank import WheelBank
+from host.control.wheel_model import WheelModel, compensate_dead_zone, targets_from_commands
+from host.kinematics import Kinematics
+
+V_LIMIT_FRACTION = 0.95  # of the nominal no-load speed: headroom for the feedback terms
+
+
+def adaptive_settings(cfg, nominal: WheelModel) -> AdaptiveSettings:
+    tau_m = cfg["reference.time_constant_s"]
+    p = float(lyapunov_p([[-1.0 / tau_m]], [[cfg["lyapunov.q"]]])[0, 0])
+    return AdaptiveSettings(
+        tau_m_s=tau_m, p=p, gamma_a=cfg["adaptation.gamma_a"], gamma_b=cfg["adaptation.gamma_b"],
+        gamma_d=cfg["adaptation.gamma_d"], b_min=cfg["adaptation.b_min_fraction"] * nominal.b,
+        b_max=cfg["adaptation.b_max_fraction"] * nominal.b, a_max=cfg["adaptation.a_max_fraction"] * abs(nominal.a),
+        d_max=cfg["adaptation.dead_zone_max_steps"] / nominal.span_steps, ke=cfg["feedback.ke"], ki=cfg["feedback.ki"],
+        min_excitation=cfg["adaptation.min_excitation_fraction"], centers=cfg.fuzzy_centers,
+        leakage=cfg["adaptation.leakage"], error_dead_band=cfg["adaptation.error_dead_band_m_s"])
+
+
+class Fapc:
+    name = "fapc"
+
+    def __init__(self, robot, cfg, predict: bool = True, adapt: bool = True):
+        self.robot = robot
+        self.kin = Kinematics(robot)
+        self.nominal = WheelModel.nominal(robot)
+        self.settings = adaptive_settings(cfg, self.nominal)
+        if not adapt:
+            self.settings = AdaptiveSettings(**{**self.settings.__dict__, "gamma_a": 0.0, "gamma_b": 0.0,
+                                                "gamma_d": 0.0})
+        self.wheels = [AdaptiveWheel(self.nominal, self.settings) for _ in range(3)]
+        self.bank = WheelBank(robot.meters_per_count, self.kin.body_jacobian_inverse,
+                              learn_noise_s=cfg["estimation.learn_noise_s"])
+        self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
+        self.predict = predict and cfg["prediction.enabled"]
+        self.directions = robot.wheels.direction
+        self.saturated = False
+        self.applied = (0.0, 0.0, 0.0)
+
+    def _model(self, i: int, v: float):
+        return self.wheels[i].blended(v)
+
+    def reset(self, m: Measurement) -> None:
+        self.bank.reset(m.t_s, m.travel_m, m.pose)
+        self.outer.reset()
+
+    def step(self, m: Measurement, reference: ReferenceFn) -> Command:
+        v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
+        applied = self.bank.history.at(m.t_s)
+        for i, wheel in enumerate(self.wheels):
+            wheel.reference_step(m.dt_s)
+            wheel.adapt(m.dt_s, v_hat[i], applied[i], self.saturated)
+        horizon = m.delay_s if self.predict else 0.0
+        v_pred, pose_pred = self.bank.predict(m.t_s, horizon, self.bank.pose, self._model)
+        ref = reference(m.t_s + horizon)
+        # The wheels follow the reference model with its time constant: feed the trajectory's
+        # velocity forward that much ahead, so the model's output is on time.
+        ahead = reference(m.t_s + horizon + self.settings.tau_m_s) if self.predict else ref
+        v_ref, factor = self.outer.wheel_speeds(pose_pred, ref, m.dt_s, self.saturated, ahead)
+        commands, linear = [], []
+        saturated = factor < 1.0
+        for i, wheel in enumerate(self.wheels):
+            u = wheel.control(m.dt_s, v_pred[i], v_ref[i], self.saturated)
+            out = compensate_dead_zone(u, wheel.d_hat)
+            if abs(out) > 1.0:
+                saturated = True
+                out = 1.0 if out > 0 else -1.0
+            commands.append(out)
+            # What acts linearly on the motor after the dead zone, in the model's terms.
+            linear.append(0.0 if abs(out) <= wheel.d_hat else out - (wheel.d_hat if out > 0 else -wheel.d_hat))
+        self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
+        self.saturated = saturated
+        targets = targets_from_commands(commands, self.nominal, self.directions)
+        info = dict(v_hat=v_hat, v_ref=v_ref, v_pred=v_pred, e=[w.e for w in self.wheels],
+                    b_hat=[[r.b for r in w.rules] for w in self.wheels], a_hat=[[r.a for r in w.rules] for w in self.wheels],
+                    d_hat=[w.d_hat for w in self.wheels], horizon_s=horizon, pose_pred=pose_pred)
+        return Command(targets, saturated, sum(abs(c) for c in commands), info)

@@ -1,0 +1,61 @@
+"""The outer kinematic loop: world-frame pose error plus trajectory feedforward -> body twist -> wheel speeds."""
+from __future__ import annotations
+
+import math
+
+from host.control.base import RefPoint, wrap_angle
+
+
+class OuterLoop:
+    """PI on the world-frame pose error, with the reference velocity fed forward; the wheel speeds
+    come through the Jacobian and are scaled together when one would exceed `v_limit_m_s`. The
+    integral stops while the wheels are saturated (anti-windup) and is clamped."""
+
+    def __init__(self, cfg, kinematics, v_limit_m_s: float):
+        self.kp, self.ki = cfg["outer.kp_xy"], cfg["outer.ki_xy"]
+        self.kp_h, self.ki_h = cfg["outer.kp_heading"], cfg["outer.ki_heading"]
+        self.lim_xy, self.lim_h = cfg["outer.integral_limit_m"], cfg["outer.integral_limit_rad"]
+        self.kin = kinematics
+        self.v_limit = v_limit_m_s
+        rows = kinematics.body_jacobian
+        self._rows = tuple(tuple(float(v) for v in row) for row in rows)
+        self.ix = self.iy = self.ih = 0.0
+        self.error = (0.0, 0.0, 0.0)
+        self.accel_limit = cfg["outer.wheel_accel_limit_m_s2"]
+        self.previous = [0.0, 0.0, 0.0]
+
+    def reset(self) -> None:
+        self.ix = self.iy = self.ih = 0.0
+        self.previous = [0.0, 0.0, 0.0]
+
+    def wheel_speeds(self, pose, ref: RefPoint, dt: float, saturated: bool, feedforward: RefPoint | None = None):
+        """Returns (three wheel speeds m/s, scale factor <= 1). `feedforward` (default `ref`) supplies
+        the velocity fed forward: a caller whose wheels lag by a known time constant takes it that
+        much ahead on the trajectory."""
+        ff = feedforward or ref
+        ex, ey = ref.x_m - pose[0], ref.y_m - pose[1]
+        eh = wrap_angle(ref.heading_rad - pose[2])
+        self.error = (ex, ey, eh)
+        if not saturated:
+            self.ix = max(-self.lim_xy, min(self.lim_xy, self.ix + ex * dt))
+            self.iy = max(-self.lim_xy, min(self.lim_xy, self.iy + ey * dt))
+            self.ih = max(-self.lim_h, min(self.lim_h, self.ih + eh * dt))
+        vx = ff.vx_m_s + self.kp * ex + self.ki * self.ix
+        vy = ff.vy_m_s + self.kp * ey + self.ki * self.iy
+        wz = ff.wz_rad_s + self.kp_h * eh + self.ki_h * self.ih
+        c, s = math.cos(pose[2]), math.sin(pose[2])
+        bx, by = c * vx + s * vy, -s * vx + c * vy
+        speeds = [r[0] * bx + r[1] * by + r[2] * wz for r in self._rows]
+        peak = max(abs(v) for v in speeds)
+        factor = 1.0 if peak <= self.v_limit else self.v_limit / peak
+        speeds = [v * factor for v in speeds]
+        # Traction: a wheel asked to change speed faster than the floor can follow slips, and slip
+        # is what odometry cannot see. The change of all three is scaled by one factor, so the
+        # direction of the change is kept.
+        step = max(abs(v - p) for v, p in zip(speeds, self.previous))
+        allowed = self.accel_limit * dt
+        if dt > 0 and step > allowed:
+            k = allowed / step
+            speeds = [p + k * (v - p) for v, p in zip(speeds, self.previous)]
+        self.previous = speeds
+        return speeds, factor

@@ -1,0 +1,73 @@
+"""Baseline: the fixed-gain T-S parallel distributed compensation (15) with LMI gains, no adaptation."""
+from __future__ import annotations
+
+import numpy as np
+
+from host.control.base import Command, Measurement, ReferenceFn
+from host.control.fapc import V_LIMIT_FRACTION
+from host.control.fuzzy import memberships
+from host.control.lmi import pdc_gains
+from host.control.outer_loop import OuterLoop
+from host.control.wheel_bank import WheelBank
+from host.control.wheel_model import WheelModel, compensate_dead_zone, targets_from_commands
+from host.kinematics import Kinematics
+
+# Box of tracking states (integral of speed error m, speed error m/s) over which |u| <= 1 holds.
+STATE_BOX = (0.02, 0.1)
+
+
+def synthesize(robot, cfg):
+    """The LMI gains of each rule for the nominal wheel model, state x = (int e_v, e_v)."""
+    nominal = WheelModel.nominal(robot)
+    rules = len(cfg.fuzzy_centers)
+    a = [np.array([[0.0, 1.0], [0.0, nominal.a]])] * rules
+    b = [np.array([[0.0], [nominal.b]])] * rules
+    gains, p = pdc_gains(a, b, cfg["pdc.decay_rate"], 1.0, STATE_BOX)
+    return [tuple(float(v) for v in k.ravel()) for k in gains], p
+
+
+class PdcController:
+    name = "pdc"
+
+    def __init__(self, robot, cfg, gains=None):
+        self.kin = Kinematics(robot)
+        self.nominal = WheelModel.nominal(robot)
+        self.centers = cfg.fuzzy_centers
+        self.gains = gains if gains is not None else synthesize(robot, cfg)[0]
+        self.bank = WheelBank(robot.meters_per_count, self.kin.body_jacobian_inverse)
+        self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
+        self.directions = robot.wheels.direction
+        self.z = [0.0, 0.0, 0.0]
+        self.saturated = False
+
+    def _model(self, i, v):
+        return self.nominal.a, self.nominal.b
+
+    def reset(self, m: Measurement) -> None:
+        self.bank.reset(m.t_s, m.travel_m)
+        self.outer.reset()
+        self.z = [0.0, 0.0, 0.0]
+
+    def step(self, m: Measurement, reference: ReferenceFn) -> Command:
+        v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
+        v_ref, factor = self.outer.wheel_speeds(m.pose, reference(m.t_s), m.dt_s, self.saturated)
+        commands, linear = [], []
+        saturated = factor < 1.0
+        d = self.nominal.dead_zone
+        for i in range(3):
+            ev = v_hat[i] - v_ref[i]
+            if not self.saturated:
+                self.z[i] = max(-STATE_BOX[0] * 5, min(STATE_BOX[0] * 5, self.z[i] + ev * m.dt_s))
+            h = memberships(v_hat[i] / self.nominal.v_max_m_s, self.centers)
+            u = self.nominal.steady_command(v_ref[i])
+            for w, (k1, k2) in zip(h, self.gains):
+                u += w * (k1 * self.z[i] + k2 * ev)
+            out = compensate_dead_zone(u, d)
+            if abs(out) > 1.0:
+                saturated, out = True, (1.0 if out > 0 else -1.0)
+            commands.append(out)
+            linear.append(0.0 if abs(out) <= d else out - (d if out > 0 else -d))
+        self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
+        self.saturated = saturated
+        return Command(targets_from_commands(commands, self.nominal, self.directions), saturated,
+                       sum(abs(c) for c in commands), dict(v_hat=v_hat, v_ref=v_ref))

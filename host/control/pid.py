@@ -1,0 +1,67 @@
+"""Baseline: per-wheel PID on the wheel speed (with feedforward and anti-windup) under the same outer loop."""
+from __future__ import annotations
+
+from host.control.base import Command, Measurement, ReferenceFn
+from host.control.fapc import V_LIMIT_FRACTION
+from host.control.outer_loop import OuterLoop
+from host.control.wheel_bank import WheelBank
+from host.control.wheel_model import WheelModel, compensate_dead_zone, targets_from_commands
+from host.kinematics import Kinematics
+
+
+class WheelPid:
+    """u = feedforward(v_ref) + (kp e + ki int e + kd de/dt) / g, g the nominal speed per unit
+    command; the integral is clamped and stops while the output is saturated."""
+
+    def __init__(self, nominal: WheelModel, kp: float, ki: float, kd: float, limit: float):
+        self.nominal = nominal
+        self.g = -nominal.b / nominal.a
+        self.kp, self.ki, self.kd, self.limit = kp, ki, kd, limit
+        self.integral = 0.0
+        self.e_prev = 0.0
+
+    def command(self, dt: float, v_ref: float, v: float, saturated: bool) -> float:
+        e = v_ref - v
+        if not saturated:
+            self.integral = max(-self.limit, min(self.limit, self.integral + self.ki * e * dt / self.g))
+        de = (e - self.e_prev) / dt if dt > 0 else 0.0
+        self.e_prev = e
+        return self.nominal.steady_command(v_ref) + (self.kp * e + self.kd * de) / self.g + self.integral
+
+
+class PidController:
+    name = "pid"
+
+    def __init__(self, robot, cfg):
+        self.kin = Kinematics(robot)
+        self.nominal = WheelModel.nominal(robot)
+        self.pids = [WheelPid(self.nominal, cfg["pid.kp"], cfg["pid.ki"], cfg["pid.kd"], cfg["pid.integral_limit"])
+                     for _ in range(3)]
+        self.bank = WheelBank(robot.meters_per_count, self.kin.body_jacobian_inverse)
+        self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
+        self.directions = robot.wheels.direction
+        self.saturated = False
+
+    def _model(self, i, v):
+        return self.nominal.a, self.nominal.b
+
+    def reset(self, m: Measurement) -> None:
+        self.bank.reset(m.t_s, m.travel_m)
+        self.outer.reset()
+
+    def step(self, m: Measurement, reference: ReferenceFn) -> Command:
+        v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
+        v_ref, factor = self.outer.wheel_speeds(m.pose, reference(m.t_s), m.dt_s, self.saturated)
+        commands, linear = [], []
+        saturated = factor < 1.0
+        d = self.nominal.dead_zone
+        for pid, vr, v in zip(self.pids, v_ref, v_hat):
+            out = compensate_dead_zone(pid.command(m.dt_s, vr, v, self.saturated), d)
+            if abs(out) > 1.0:
+                saturated, out = True, (1.0 if out > 0 else -1.0)
+            commands.append(out)
+            linear.append(0.0 if abs(out) <= d else out - (d if out > 0 else -d))
+        self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
+        self.saturated = saturated
+        return Command(targets_from_commands(commands, self.nominal, self.directions), saturated,
+                       sum(abs(c) for c in commands), dict(v_hat=v_hat, v_ref=v_ref))

@@ -1,0 +1,116 @@
+"""One control run: samples in, controller step, targets out, until the reference is done; motors stopped after."""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+from host.control.base import Measurement, RefPoint
+from host.control.delay import DelayEstimate
+from host.kinematics import Odometry
+from host.link import LinkError
+
+
+def placed(reference, origin):
+    """The reference moved to start at `origin` (x, y, heading): a trajectory is drawn relative to
+    where the robot stands."""
+    ox, oy, oh = origin
+    c, s = math.cos(oh), math.sin(oh)
+
+    def fn(t: float) -> RefPoint:
+        r = reference(t)
+        return RefPoint(ox + c * r.x_m - s * r.y_m, oy + s * r.x_m + c * r.y_m, oh + r.heading_rad,
+                        c * r.vx_m_s - s * r.vy_m_s, s * r.vx_m_s + c * r.vy_m_s, r.wz_rad_s)
+
+    points = [(ox + c * x - s * y, oy + s * x + c * y) for x, y in reference.points]
+    return fn, points
+
+
+@dataclass
+class RunRecord:
+    rows: list = field(default_factory=list)
+    step_us: list = field(default_factory=list)
+    path: list = field(default_factory=list)  # the placed reference path
+    duration_s: float = 0.0
+    stopped_by: str = "done"
+    planner_us: list = field(default_factory=list)
+
+
+class ControlSession:
+    def __init__(self, link, robot, controller, reference, cfg, origin=(0.0, 0.0, 0.0), settle_s: float = 1.0,
+                 emulator=None, on_sample=None, on_progress=None, planner_factory=None):
+        self.link, self.robot, self.controller = link, robot, controller
+        self.ref_fn, self.path = placed(reference, origin)
+        # With avoidance, the planner owns the reference: it starts as the placed track and
+        # switches to detours (host/planner/avoidance.py).
+        self.planner = planner_factory(self.path) if planner_factory else None
+        self.reference, self.origin, self.settle_s = reference, origin, settle_s
+        self.delay = DelayEstimate(cfg["prediction.initial_delay_s"], cfg["prediction.max_delay_s"],
+                                   robot.link.telemetry_period_s)
+        self.emulator = emulator
+        self.on_sample, self.on_progress = on_sample, on_progress
+
+    def run(self) -> RunRecord:
+        record = RunRecord(path=self.path)
+        try:
+            self._loop(record)
+        finally:
+            try:
+                self.link.stop()
+                self.link.next_sample(0.1)
+            except (LinkError, OSError):
+                pass
+        return record
+
+    def _loop(self, record: RunRecord) -> None:
+        link, mpc = self.link, self.robot.meters_per_count
+        first = link.next_sample(1.0)
+        if first is None:
+            raise LinkError(f"no telemetry from {link.name}")
+        odometry = Odometry(self.robot, pose=self.origin, counts=first.counts)
+        t0 = last = first.t_mcu_s
+        m = Measurement(0.0, 0.0, tuple(c * mpc for c in first.counts), self.origin, self.delay.initial_s)
+        self.controller.reset(m)
+        end = self.reference.duration_s + self.settle_s
+        planner, ref_fn = self.planner, self.ref_fn
+        if planner is not None:
+            ref_fn = planner.reference
+        while True:
+            sample = link.latest_sample(0.5)
+            if sample is None:
+                raise LinkError(f"telemetry from {link.name} stopped")
+            t = sample.t_mcu_s - t0
+            pose = odometry.update(sample.counts, sample.t_mcu_s)
+            m = Measurement(t, sample.t_mcu_s - last, tuple(c * mpc for c in sample.counts), tuple(pose),
+                            self.delay.value(link.stats.latencies_s))
+            last = sample.t_mcu_s
+            if planner is not None:
+                start = time.perf_counter()
+                planner.update(t, pose, sample.sonar.sensor, sample.sonar.distance_cm, sample.new_sonar)
+                record.planner_us.append((time.perf_counter() - start) * 1e6)
+                end = planner.end_s + self.settle_s
+                if planner.stopped:
+                    record.stopped_by = planner.stopped
+            start = time.perf_counter()
+            command = self.controller.step(m, ref_fn)
+            record.step_us.append((time.perf_counter() - start) * 1e6)
+            link.send_targets(command.targets)
+            row = dict(t_s=t, x_m=pose[0], y_m=pose[1], heading_rad=pose[2], targets=command.targets,
+                       saturated=command.saturated, effort=command.effort, delay_s=m.delay_s,
+                       sonar=(sample.sonar.sensor, sample.sonar.distance_cm) if sample.new_sonar else None)
+            ref = ref_fn(t)
+            row.update(ref_x_m=ref.x_m, ref_y_m=ref.y_m)
+            if planner is not None:
+                row["mode"] = planner.mode
+            if self.emulator is not None:
+                tx, ty, tphi = self.emulator.plant.pose
+                row.update(true_x_m=tx, true_y_m=ty, true_heading_rad=tphi,
+                           clearance_m=self.emulator.world.clearance(tx, ty) - self.robot.body.radius_m)
+            if self.on_sample is not None:
+                self.on_sample(row, command, m)
+            record.rows.append(row)
+            if self.on_progress is not None:
+                self.on_progress(t, end)
+            if t >= end:
+                break
+        record.duration_s = last - t0

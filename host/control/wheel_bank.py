@@ -1,0 +1,86 @@
+"""The three wheels' observers and the command history they share: estimation and prediction.
+
+Every closed-loop controller needs the wheel speeds, which quantised counts do not give
+directly, and the FAPC also needs them ahead in time. The observers propagate with the model
+each controller believes (nominal, or adapted) and the commands that were acting.
+"""
+from __future__ import annotations
+
+import math
+
+from host.control.delay import InputHistory
+from host.control.observer import WheelObserver
+
+
+class WheelBank:
+    def __init__(self, meters_per_count: float, jacobian_inverse, encoder_noise_counts: float = 0.0,
+                 accel_noise_m_s2: float = 0.3, quantisation_scale: float = 1.0, learn_noise_s: float = 0.0):
+        self.observers = [WheelObserver(meters_per_count, accel_noise_m_s2, encoder_noise_counts, quantisation_scale,
+                                        learn_noise_s) for _ in range(3)]
+        self.history = InputHistory()
+        self.inverse = tuple(tuple(float(v) for v in row) for row in jacobian_inverse)
+        self.t_prev: float | None = None
+        self.pose = (0.0, 0.0, 0.0)
+        self._travel = [0.0, 0.0, 0.0]
+
+    def reset(self, t_s: float, travel_m, pose=(0.0, 0.0, 0.0)) -> None:
+        for obs, s in zip(self.observers, travel_m):
+            obs.reset(s)
+        self.t_prev = t_s
+        self.pose = tuple(pose)
+        self._travel = [obs.s for obs in self.observers]
+
+    def _integrate(self, x, y, phi, t1, t2, t3):
+        (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = self.inverse
+        dxb = a11 * t1 + a12 * t2 + a13 * t3
+        dyb = a21 * t1 + a22 * t2 + a23 * t3
+        dphi = a31 * t1 + a32 * t2 + a33 * t3
+        mid = phi + dphi / 2.0
+        c, s = math.cos(mid), math.sin(mid)
+        return x + c * dxb - s * dyb, y + s * dxb + c * dyb, phi + dphi
+
+    def update(self, t_s: float, travel_m, models) -> list[float]:
+        """Propagates each observer to t_s through the commands that were acting, then corrects
+        it with the measured travel. models(i, v) -> (a, b) of wheel i at speed v."""
+        for piece in self.history.segments(self.t_prev, t_s):
+            t0, t1, u = piece
+            if t1 > t0:
+                for i, obs in enumerate(self.observers):
+                    a, b = models(i, obs.v)
+                    obs.predict(t1 - t0, a, b, u[i])
+        dt = t_s - self.t_prev
+        for obs, s in zip(self.observers, travel_m):
+            obs.correct(s, dt)
+        self.t_prev = t_s
+        # Odometry on the filtered travel: the model interpolates between counts, so the heading
+        # is not stuck on the 5.5 mrad steps that one count of one wheel makes.
+        travel = [obs.s for obs in self.observers]
+        deltas = [n - o for n, o in zip(travel, self._travel)]
+        self._travel = travel
+        self.pose = self._integrate(*self.pose, *deltas)
+        return [obs.v for obs in self.observers]
+
+    def predict(self, t_s: float, horizon_s: float, pose, models):
+        """Wheel speeds and odometry pose `horizon_s` after t_s, from the current estimates and
+        the commands already sent (a Smith-style predictor with the model given)."""
+        v = [obs.v for obs in self.observers]
+        x, y, phi = pose
+        if horizon_s <= 0.0:
+            return v, (x, y, phi)
+        for t0, t1, u in self.history.segments(t_s, t_s + horizon_s):
+            dt = t1 - t0
+            if dt <= 0.0:
+                continue
+            travel = []
+            for i in range(3):
+                a, b = models(i, v[i])
+                if a < -1e-9:
+                    e = math.exp(a * dt)
+                    v_ss = -b * u[i] / a
+                    travel.append(v_ss * dt + (v[i] - v_ss) * (e - 1.0) / a)
+                    v[i] = v_ss + (v[i] - v_ss) * e
+                else:
+                    travel.append(v[i] * dt + 0.5 * b * u[i] * dt * dt)
+                    v[i] += b * u[i] * dt
+            x, y, phi = self._integrate(x, y, phi, *travel)
+        return v, (x, y, phi)

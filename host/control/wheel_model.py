@@ -1,0 +1,52 @@
+"""Nominal wheel-drive model from the robot description: first-order motor with a dead zone.
+
+dv/dt = -(1/tau) v + (v_max/tau) DZ(u), DZ(u) = sign(u) (|u| - delta) / (1 - delta) for |u| > delta.
+Written linear in its parameters beyond the dead zone: dv/dt = a v + b (u - delta sign(u)) with
+a = -1/tau and b = v_max / (tau (1 - delta)); delta = dead_zone_steps / span. u is the servo
+command as a fraction of the span: target = neutral + u * span (times the wheel's direction).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class WheelModel:
+    a: float  # 1/s
+    b: float  # m/s^2 per unit command
+    dead_zone: float  # fraction of the span
+    v_max_m_s: float
+    span_steps: int
+    neutral: int
+
+    @classmethod
+    def nominal(cls, robot) -> WheelModel:
+        tau = robot.motor.time_constant_s
+        span = min(robot.servo.max_target - robot.servo.neutral, robot.servo.neutral - robot.servo.min_target)
+        delta = robot.motor.dead_zone_steps / span
+        v_max = robot.max_wheel_speed_m_s
+        return cls(-1.0 / tau, v_max / (tau * (1.0 - delta)), delta, v_max, span, robot.servo.neutral)
+
+    def steady_command(self, v_m_s: float) -> float:
+        """The command u (before dead-zone compensation) that holds speed v: -a v / b."""
+        return -self.a * v_m_s / self.b
+
+
+def targets_from_commands(commands, model: WheelModel, directions) -> tuple[int, int, int]:
+    """Servo targets of three commands in [-1, 1] (already dead-zone compensated)."""
+    out = []
+    for u, d in zip(commands, directions):
+        u = max(-1.0, min(1.0, u)) * d
+        out.append(int(max(0, min(2 * model.span_steps, round(model.neutral + u * model.span_steps)))))
+    return tuple(out)
+
+
+def compensate_dead_zone(u: float, dead_zone: float, rest: float = 1e-3) -> float:
+    """psi(u): adds the dead-zone width in the direction of u, the exact inverse of the dead zone,
+    so the three wheels keep their speed ratios even at the smallest commands (a faded inverse
+    leaves the slow wheels inside the dead zone while the fast one turns: the robot yaws).
+    |u| below `rest` (an eighth of a servo step) is a wheel at rest: no chatter at standstill."""
+    if abs(u) < rest or dead_zone <= 0.0:
+        return 0.0 if abs(u) < rest else u
+    return u + math.copysign(dead_zone, u)

@@ -1,0 +1,1 @@
+"""The controller evaluation: controllers x scenarios x disturbances on the lockstep emulator."""

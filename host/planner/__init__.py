@@ -1,0 +1,1 @@
+"""Trajectories and obstacle avoidance: the references the controllers follow."""

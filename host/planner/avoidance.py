@@ -1,0 +1,191 @@
+"""Reflex obstacle avoidance as the paper does it: a forward sonar below the safety distance suspends
+the track, the robot follows an elliptical detour around the obstacle and rejoins the track.
+
+Made robust: the obstacle is estimated from the echo points, the side is chosen from the
+obstacle's offset or, on the line, by the paper's comparison of sensor pairs (its sensors 1/2
+and 3/6, generalised to the sensors 60 degrees either side of the direction of motion); the
+detour's lateral axis clears the obstacle by the robot's radius plus a margin; several
+obstacles follow one another; a detour that is itself blocked ends in a safe stop with a reason.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from host.control.base import RefPoint, wrap_angle
+from host.planner.obstacles import Obstacle, echo_point
+from host.planner.path_geometry import PathIndex
+from host.planner.trajectory import from_path
+
+FORWARD_HALF_ANGLE_RAD = math.radians(35)  # a sensor "looks along the motion" within this
+STEP_M = 0.03
+
+
+@dataclass
+class AvoidanceEvent:
+    t_s: float
+    kind: str  # "detour", "rejoined", "stop"
+    detail: dict = field(default_factory=dict)
+
+
+class AvoidancePlanner:
+    def __init__(self, robot, cfg, path_xy, cruise_m_s: float, accel_m_s2: float):
+        self.robot, self.cruise, self.accel = robot, cruise_m_s, accel_m_s2
+        self.safety = cfg["avoidance.safety_distance_m"]
+        self.stop_distance = cfg["avoidance.stop_distance_m"]
+        self.assumed_r = cfg["avoidance.assumed_radius_m"]
+        self.margin = cfg["avoidance.margin_m"]
+        self.rejoin = cfg["avoidance.rejoin_m"]
+        self.r_robot = robot.body.radius_m
+        self.sensors = robot.sonar.angles_rad
+        self.mount = robot.sonar.mount_radius_m
+        self.track = PathIndex(list(path_xy))
+        self._set_reference(from_path("track", self.track.points, cruise_m_s, accel_m_s2), 0.0, PathIndex(self.track.points))
+        self.mode = "track"
+        self.stopped: str | None = None
+        self.obstacles: list[Obstacle] = []
+        self.events: list[AvoidanceEvent] = []
+        self.latest: dict[int, float | None] = {}
+        self.hits: list[tuple[float, float]] = []
+        self._detour_end_s = 0.0
+        self._avoiding: Obstacle | None = None
+
+    # ---- the reference the controller follows -------------------------------------------
+    def _set_reference(self, trajectory, t0: float, index: PathIndex) -> None:
+        self.trajectory, self.t0, self.current = trajectory, t0, index
+
+    def reference(self, t: float) -> RefPoint:
+        return self.trajectory(t - self.t0)
+
+    @property
+    def end_s(self) -> float:
+        return self.t0 + self.trajectory.duration_s
+
+    # ---- one sample ----------------------------------------------------------------------
+    def update(self, t: float, pose, sonar_sensor: int | None, sonar_cm: int | None, new_reading: bool) -> None:
+        if self.stopped:
+            return
+        if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
+            self.mode = "track"
+            self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))
+        if not new_reading or sonar_sensor is None:
+            return
+        distance = None if sonar_cm is None else sonar_cm / 100.0
+        self.latest[sonar_sensor] = distance
+        if distance is None:
+            return
+        ref = self.reference(t)
+        motion = math.atan2(ref.vy_m_s, ref.vx_m_s) if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02 else None
+        if motion is None:
+            return
+        bearing = wrap_angle(pose[2] + self.sensors[sonar_sensor] - motion)
+        point, origin = echo_point(pose, self.sensors[sonar_sensor], self.mount, distance)
+        self.hits.append(point)
+        if abs(bearing) > FORWARD_HALF_ANGLE_RAD:
+            return
+        # Only what stands on (or next to) the path ahead matters.
+        s_robot = self.current.progress(pose)
+        s_hit, lateral = self.current.locate(point)
+        if s_hit < s_robot or abs(lateral) > self.r_robot + self.margin + self.assumed_r:
+            return
+        obstacle = next((o for o in self.obstacles if o.near(point, 0.15)), None)
+        if obstacle is None:
+            obstacle = Obstacle(assumed_radius_m=self.assumed_r)
+            self.obstacles.append(obstacle)
+        obstacle.add(point, origin)
+        if self.mode == "detour":
+            if distance < self.stop_distance:
+                self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, at ({point[0]:.2f}, {point[1]:.2f})")
+            return
+        if distance < self.stop_distance:
+            self._stop(t, pose, f"obstacle {distance:.2f} m ahead, too close to pass: at ({point[0]:.2f}, {point[1]:.2f})")
+        elif distance < self.safety:
+            self._plan_detour(t, pose, obstacle, motion)
+
+    # ---- detours and stops ---------------------------------------------------------------
+    def _side(self, obstacle: Obstacle, motion: float) -> int:
+        """+1 to pass on the left of the direction of motion, -1 on the right."""
+        _, lateral = self.track.locate((obstacle.x_m, obstacle.y_m))
+        if abs(lateral) > 0.03:
+            return -1 if lateral > 0 else 1
+        left = self.latest.get(self._sensor_towards(motion + math.radians(60)))
+        right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
+        far = 10.0
+        return 1 if (left if left is not None else far) >= (right if right is not None else far) else -1
+
+    def _sensor_towards(self, world_angle: float) -> int:
+        heading = self._heading
+        return min(range(len(self.sensors)), key=lambda i: abs(wrap_angle(heading + self.sensors[i] - world_angle)))
+
+    def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float) -> None:
+        self._heading = pose[2]
+        side = self._side(obstacle, motion)
+        track = self.track
+        # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
+        # would otherwise cut the corner towards the obstacle.
+        s_start = min(track.locate((pose[0], pose[1]), window=60)[0], track.locate((self.reference(t).x_m, self.reference(t).y_m), window=60)[0])
+        s_obs, lat_obs = track.locate((obstacle.x_m, obstacle.y_m))
+        s_end = min(track.length_m, s_obs + obstacle.radius_m + self.rejoin)
+        if s_end - s_start < 2 * STEP_M:
+            self._stop(t, pose, "no room to detour before the end of the track")
+            return
+        need = side * lat_obs + obstacle.radius_m + self.r_robot + self.margin
+        offsets = detour_offsets(s_start, s_end, s_obs, need)
+        points = [track.point_at(si, side * ni) for si, ni in offsets]
+        # The rest of the track keeps its own points (a straight track needs few).
+        rest = [track.point_at(s_end, 0.0)] + [p for p, si in zip(track.points, track.s) if si > s_end + STEP_M]
+        detour = points + rest[1:]
+        speed = math.hypot(self.reference(t).vx_m_s, self.reference(t).vy_m_s)
+        trajectory = from_path("detour", detour, self.cruise, self.accel, start_speed_m_s=speed)
+        index = PathIndex(detour)
+        self._set_reference(trajectory, t, index)
+        self._detour_end_s = index.locate(track.point_at(s_end, 0.0))[0]
+        self.mode = "detour"
+        self._avoiding = obstacle
+        self.events.append(AvoidanceEvent(t, "detour", dict(
+            obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
+            side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
+            along_axis_m=round((s_end - s_start) / 2, 3))))
+
+    def _stop(self, t: float, pose, reason: str) -> None:
+        here = (pose[0], pose[1])
+        self._set_reference(_Hold(here, pose[2]), t, PathIndex([here, (here[0] + 1e-3, here[1])]))
+        self.stopped = reason
+        self.mode = "stopped"
+        self.events.append(AvoidanceEvent(t, "stop", dict(reason=reason, x_m=pose[0], y_m=pose[1])))
+
+    _heading = 0.0
+
+
+def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: float = STEP_M):
+    """(s, n) of the detour in the track's frame: the half-ellipse over [s_start, s_end], smoothed
+    into a bump that leaves and rejoins the track tangentially (a half-ellipse's vertical ends
+    would ask for an instant change of velocity: the wheels saturate and slip), then stretched
+    sideways until its offset abeam the obstacle is `need_m` again."""
+    n_pts = max(8, int((s_end - s_start) / step_m) + 1)
+    sc, a = (s_start + s_end) / 2, (s_end - s_start) / 2
+    s_grid = np.linspace(s_start, s_end, n_pts)
+    n = np.sqrt(np.clip(1.0 - ((s_grid - sc) / a) ** 2, 0.0, 1.0))
+    # Gaussian smoothing over a quarter of the detour's length, ends pinned to the track.
+    sigma = max(2.0, n_pts / 8)
+    k = np.exp(-0.5 * (np.arange(-3 * int(sigma), 3 * int(sigma) + 1) / sigma) ** 2)
+    padded = np.concatenate([np.zeros(len(k) // 2), n, np.zeros(len(k) // 2)])
+    smoothed = np.convolve(padded, k / k.sum(), mode="valid")
+    smoothed -= np.linspace(smoothed[0], smoothed[-1], n_pts)
+    abeam = float(np.interp(s_obs, s_grid, smoothed))
+    smoothed *= need_m / max(abeam, 1e-6)
+    return list(zip(s_grid.tolist(), smoothed.tolist()))
+
+
+class _Hold:
+    """A reference that stands still: the safe stop."""
+    duration_s = 0.0
+    name = "stop"
+
+    def __init__(self, xy, heading):
+        self.xy, self.heading = xy, heading
+
+    def __call__(self, t):
+        return RefPoint(self.xy[0], self.xy[1], self.heading, 0.0, 0.0, 0.0)

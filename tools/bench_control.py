@@ -1,0 +1,33 @@
+"""Controller step time: median and percentiles of one FAPC (and baseline) step on this machine.
+
+Prints figures; asserts nothing. Usage: python tools/bench_control.py
+"""
+import pathlib
+import statistics
+import sys
+import warnings
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+warnings.filterwarnings("ignore")
+
+from host.control.config import load_controller_config  # noqa: E402
+from host.eval.runner import run_case  # noqa: E402
+from host.robot import load_robot  # noqa: E402
+
+
+def main():
+    robot, cfg = load_robot(), load_controller_config()
+    for controller in ("fapc", "pid", "pdc", "open"):
+        steps = []
+        for scenario in ("line", "ellipse", "figure8"):
+            _, record, _ = run_case(controller, scenario, "combined-40%", robot, cfg)
+            steps += record.step_us
+        steps.sort()
+        q = lambda f: steps[min(len(steps) - 1, int(f * len(steps)))]  # noqa: E731
+        print(f"{controller:5} step: median {statistics.median(steps):6.1f} us, p95 {q(0.95):6.1f} us, "
+              f"max {steps[-1]:7.1f} us over {len(steps)} steps "
+              f"({100 * statistics.median(steps) / 15000:.2f}% of the 15 ms period; target <= 200 us median)")
+
+
+if __name__ == "__main__":
+    main()
