@@ -13,7 +13,7 @@ ARDUINO_CORE := $(ARDUINO_AVR)/cores/arduino
 ARDUINO_VARIANT := $(ARDUINO_AVR)/variants/mega
 # Debian's arduino-core-avr 1.8.7, as the Arduino IDE defines it.
 ARDUINO_VERSION := 10807
-DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config doctest-dev gcc g++ make
+DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config gdb-avr doctest-dev gcc g++ make
 
 BUILD_ID := $(shell printf '%d' 0x$$(git rev-parse --short=8 HEAD 2>/dev/null || echo 0))
 
@@ -118,9 +118,11 @@ pytest: venv
 
 test: firmware-test firmware fil pytest
 
+# The paper's two-obstacle experiment (Fig. 8) on the emulated robot, nominal and disturbed.
 demo: firmware venv
 	$(VPY) tools/protocol_budget.py
-	$(VPY) tools/demo.py
+	$(VPY) -m host.cli demo --out out/demo
+	$(VPY) -m host.cli demo --disturbed --out out/demo-disturbed
 
 bench: venv
 	$(VPY) tools/bench.py

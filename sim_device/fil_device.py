@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import time
 from collections import Counter, deque
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +43,23 @@ class FilStats:
     longest_pass_s: float = 0.0
     longest_pass_at_s: float = 0.0
     warnings: Counter = field(default_factory=Counter)
+    harness_wait_s: float = 0.0  # wall time spent waiting for the harness (the AVR running)
+
+
+def _pin_to_one_cpu(pid: int) -> None:
+    """Keeps the harness on one CPU. The two processes hand over a thousand times a simulated
+    second; left free, the scheduler runs them on different cores and every handover pays a
+    cross-core wake-up with cold caches: 1.8x real time instead of 3.3x here (tools/bench_fil.py).
+    Pinned, the scheduler wakes the Python side on the same core. The CPU is picked by pid so
+    that harnesses running side by side spread out; KIWI_FIL_PIN=0 leaves it free."""
+    if os.environ.get("KIWI_FIL_PIN", "1") == "0":
+        return
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+        if len(cpus) > 1:
+            os.sched_setaffinity(pid, {cpus[pid % len(cpus)]})
+    except (AttributeError, OSError):
+        pass  # not Linux, or not allowed: slower, not wrong
 
 
 class FirmwareInTheLoop:
@@ -75,6 +93,7 @@ class FirmwareInTheLoop:
         if gdb_port:
             args += ["--gdb", str(gdb_port)]
         self._proc = subprocess.Popen(args + [str(elf)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, bufsize=0)
+        _pin_to_one_cpu(self._proc.pid)
         hello = self._record()
         if hello[0] != w.HELLO or hello[1] != w.WIRE_VERSION:
             self.close()
@@ -209,11 +228,14 @@ class FirmwareInTheLoop:
 
     def _record(self) -> tuple:
         size = w.RECORD.size
-        while len(self._in) < size:
-            chunk = os.read(self._proc.stdout.fileno(), 65536)
-            if not chunk:
-                raise RuntimeError(self._died())
-            self._in += chunk
+        if len(self._in) < size:
+            t0 = time.perf_counter()
+            while len(self._in) < size:
+                chunk = os.read(self._proc.stdout.fileno(), 65536)
+                if not chunk:
+                    raise RuntimeError(self._died())
+                self._in += chunk
+            self.stats.harness_wait_s += time.perf_counter() - t0
         record = w.RECORD.unpack_from(self._in)
         del self._in[:size]
         return record

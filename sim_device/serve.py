@@ -10,6 +10,10 @@ import tty
 from sim_device.emulator import Emulator
 
 POLL_S = 0.001
+# Further behind the wall clock than this, the emulator's time resumes from where it is instead
+# of catching up: a device halted in avr-gdb (firmware in the loop) continues as a halted robot
+# would, rather than replaying the halt at full speed while the host times out.
+MAX_LAG_S = 0.5
 
 
 class PtyEndpoint:
@@ -110,6 +114,9 @@ def serve(emulator: Emulator, endpoint, duration_s: float | None = None, on_tick
             selector.select(POLL_S)
             data = endpoint.read()
             now = time.monotonic() - start
+            if now - emulator.now > MAX_LAG_S:
+                start += now - emulator.now
+                now = emulator.now
             emulator.advance_to(now)
             if data:
                 emulator.host_write(data)

@@ -36,11 +36,14 @@ class LoopProbe:
         self.thread = threading.Thread(target=self._run, daemon=True)
 
     def _run(self):
+        warm = False
         while not self.stopping:
             for call in (self.client.latest_plan, lambda: self.client.query(START, GOAL), self.client.status):
                 t0 = time.perf_counter()
                 call()
-                self.durations_s.append(time.perf_counter() - t0)
+                if warm:  # the first cycle pays one-off costs (first-use allocations)
+                    self.durations_s.append(time.perf_counter() - t0)
+            warm = True
             time.sleep(0.015)
 
     def __enter__(self):
@@ -89,7 +92,9 @@ def test_latency_injection_slows_the_service_not_the_loop():
             time.sleep(1.0)
         calls = np.array(probe.durations_s)
         assert len(calls) > 100
-        assert np.percentile(calls, 99) < 1e-3 and calls.max() < 5e-3
+        # Waiting on the service would take >= the injected 200 ms; tools/bench_cloud.py reports real maxima
+        # (well under 1 ms); the bound here leaves room for a loaded CI machine's scheduling hiccups.
+        assert np.percentile(calls, 99) < 1e-3 and calls.max() < 0.05
 
 
 def test_outage_goes_stale_keeps_the_plan_and_recovers(tmp_path):
@@ -111,7 +116,7 @@ def test_outage_goes_stale_keeps_the_plan_and_recovers(tmp_path):
             assert _until(lambda: client.status().roadmap_version == "1.2", 15.0)  # same map, next generation
         assert client.status().counters["refused"] == 0
         calls = np.array(probe.durations_s)
-        assert np.percentile(calls, 99) < 1e-3 and calls.max() < 5e-3
+        assert np.percentile(calls, 99) < 1e-3 and calls.max() < 0.05  # a blocked call would wait >= 2 s
     finally:
         client.stop()
         service.kill()

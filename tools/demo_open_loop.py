@@ -1,4 +1,4 @@
-"""`make demo` until the controller lands: the emulated robot driven open loop, over a real pty and in lockstep.
+"""The emulated robot driven open loop, over a real pty (real time) and in lockstep: the link and kinematics demo.
 
 1. Starts `kiwi emulate --pty` (real time, as a robot would be), identifies it with `kiwi info`.
 2. Drives the emulated robot open loop around a 0.6 m square through the kinematics, in lockstep
