@@ -34,6 +34,7 @@ Pose = tuple[float, float, float]
 
 @dataclass
 class FilStats:
+    """What crossed the harness's pins and pipe; the firmware's own counters are in its STATS reply."""
     round_trips: int = 0
     bytes_down: int = 0
     bytes_up: int = 0
@@ -86,6 +87,7 @@ class FirmwareInTheLoop:
         self._targets = (msg.NEUTRAL_TARGET,) * 3
         self._pending_targets: deque = deque()  # (t_effective_s, channel, target), in time order
         self._last_state_flags = msg.FLAG_HOLDING
+        self._trigger: tuple[int, float] | None = None  # (sensor, end of its pulse) awaiting an echo
         self._out = bytearray()
         self._in = bytearray()
         lo, hi = w.main_loop_range(elf)
@@ -219,11 +221,13 @@ class FirmwareInTheLoop:
         self._write()
 
     def _write(self) -> None:
+        data, done = bytes(self._out), 0
+        self._out.clear()
         try:
-            self._proc.stdin.write(self._out)
+            while done < len(data):  # an unbuffered pipe may take a long batch of input in parts
+                done += self._proc.stdin.write(data[done:])
         except (BrokenPipeError, AttributeError):
             raise RuntimeError(self._died()) from None
-        self._out.clear()
         self.stats.round_trips += 1
 
     def _record(self) -> tuple:
@@ -241,5 +245,8 @@ class FirmwareInTheLoop:
         return record
 
     def _died(self) -> str:
-        code = self._proc.wait(timeout=2.0) if self._proc else None
+        try:
+            code = self._proc.wait(timeout=2.0) if self._proc else None
+        except subprocess.TimeoutExpired:
+            code = "still running"
         return f"the firmware-in-the-loop harness exited (status {code}); see its messages above"

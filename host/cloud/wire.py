@@ -9,7 +9,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host.cloud.geometry import ObstacleSet
 from host.cloud.roadmap import KINDS, Roadmap
 from sim_device.world import World, WorldError, world_from_dict
 
@@ -134,6 +133,3 @@ def decode_roadmap(payload: bytes, expect_map_id: str) -> RoadmapMessage:
     roadmap = Roadmap(nodes.copy(), edges, kind, float(radius), float(clearance), checked)
     return RoadmapMessage(expect_map_id, map_version, generation, roadmap, world, world_dict, len(payload))
 
-
-def obstacles_of(message: RoadmapMessage) -> ObstacleSet:
-    return ObstacleSet.from_world(message.world)

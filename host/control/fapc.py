@@ -17,7 +17,7 @@ from host.control.base import Command, Measurement, ReferenceFn
 from host.control.lyapunov import lyapunov_p
 from host.control.outer_loop import OuterLoop
 from host.control.wheel_bank import WheelBank
-from host.control.wheel_model import WheelModel, compensate_dead_zone, targets_from_commands
+from host.control.wheel_model import WheelModel, actuate, targets_from_commands
 from host.kinematics import Kinematics
 
 V_LIMIT_FRACTION = 0.95  # of the nominal no-load speed: headroom for the feedback terms
@@ -75,17 +75,9 @@ class Fapc:
         # velocity forward that much ahead, so the model's output is on time.
         ahead = reference(m.t_s + horizon + self.settings.tau_m_s) if self.predict else ref
         v_ref, factor = self.outer.wheel_speeds(pose_pred, ref, m.dt_s, self.saturated, ahead)
-        commands, linear = [], []
-        saturated = factor < 1.0
-        for i, wheel in enumerate(self.wheels):
-            u = wheel.control(m.dt_s, v_pred[i], v_ref[i], self.saturated)
-            out = compensate_dead_zone(u, wheel.d_hat)
-            if abs(out) > 1.0:
-                saturated = True
-                out = 1.0 if out > 0 else -1.0
-            commands.append(out)
-            # What acts linearly on the motor after the dead zone, in the model's terms.
-            linear.append(0.0 if abs(out) <= wheel.d_hat else out - (wheel.d_hat if out > 0 else -wheel.d_hat))
+        wanted = [wheel.control(m.dt_s, v_pred[i], v_ref[i], self.saturated) for i, wheel in enumerate(self.wheels)]
+        commands, linear, clipped = actuate(wanted, [wheel.d_hat for wheel in self.wheels])
+        saturated = clipped or factor < 1.0
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.saturated = saturated
         targets = targets_from_commands(commands, self.nominal, self.directions)

@@ -9,7 +9,7 @@ from host.control.fuzzy import memberships
 from host.control.lmi import pdc_gains
 from host.control.outer_loop import OuterLoop
 from host.control.wheel_bank import WheelBank
-from host.control.wheel_model import WheelModel, compensate_dead_zone, targets_from_commands
+from host.control.wheel_model import WheelModel, actuate, targets_from_commands
 from host.kinematics import Kinematics
 
 # Box of tracking states (integral of speed error m, speed error m/s) over which |u| <= 1 holds.
@@ -51,9 +51,7 @@ class PdcController:
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:
         v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
         v_ref, factor = self.outer.wheel_speeds(m.pose, reference(m.t_s), m.dt_s, self.saturated)
-        commands, linear = [], []
-        saturated = factor < 1.0
-        d = self.nominal.dead_zone
+        wanted = []
         for i in range(3):
             ev = v_hat[i] - v_ref[i]
             if not self.saturated:
@@ -62,11 +60,9 @@ class PdcController:
             u = self.nominal.steady_command(v_ref[i])
             for w, (k1, k2) in zip(h, self.gains):
                 u += w * (k1 * self.z[i] + k2 * ev)
-            out = compensate_dead_zone(u, d)
-            if abs(out) > 1.0:
-                saturated, out = True, (1.0 if out > 0 else -1.0)
-            commands.append(out)
-            linear.append(0.0 if abs(out) <= d else out - (d if out > 0 else -d))
+            wanted.append(u)
+        commands, linear, clipped = actuate(wanted, (self.nominal.dead_zone,) * 3)
+        saturated = clipped or factor < 1.0
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.saturated = saturated
         return Command(targets_from_commands(commands, self.nominal, self.directions), saturated,

@@ -5,7 +5,7 @@ from host.control.base import Command, Measurement, ReferenceFn
 from host.control.fapc import V_LIMIT_FRACTION
 from host.control.outer_loop import OuterLoop
 from host.control.wheel_bank import WheelBank
-from host.control.wheel_model import WheelModel, compensate_dead_zone, targets_from_commands
+from host.control.wheel_model import WheelModel, actuate, targets_from_commands
 from host.kinematics import Kinematics
 
 
@@ -52,15 +52,9 @@ class PidController:
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:
         v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
         v_ref, factor = self.outer.wheel_speeds(m.pose, reference(m.t_s), m.dt_s, self.saturated)
-        commands, linear = [], []
-        saturated = factor < 1.0
-        d = self.nominal.dead_zone
-        for pid, vr, v in zip(self.pids, v_ref, v_hat):
-            out = compensate_dead_zone(pid.command(m.dt_s, vr, v, self.saturated), d)
-            if abs(out) > 1.0:
-                saturated, out = True, (1.0 if out > 0 else -1.0)
-            commands.append(out)
-            linear.append(0.0 if abs(out) <= d else out - (d if out > 0 else -d))
+        wanted = [pid.command(m.dt_s, vr, v, self.saturated) for pid, vr, v in zip(self.pids, v_ref, v_hat)]
+        commands, linear, clipped = actuate(wanted, (self.nominal.dead_zone,) * 3)
+        saturated = clipped or factor < 1.0
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.saturated = saturated
         return Command(targets_from_commands(commands, self.nominal, self.directions), saturated,

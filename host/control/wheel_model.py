@@ -50,3 +50,16 @@ def compensate_dead_zone(u: float, dead_zone: float, rest: float = 1e-3) -> floa
     if abs(u) < rest or dead_zone <= 0.0:
         return 0.0 if abs(u) < rest else u
     return u + math.copysign(dead_zone, u)
+
+
+def actuate(commands, dead_zones):
+    """The three wheel commands as sent: psi(u) added, clipped to [-1, 1]. Returns (sent commands,
+    what acts linearly on each motor beyond its dead zone, whether any was clipped)."""
+    sent, linear, clipped = [], [], False
+    for u, d in zip(commands, dead_zones):
+        out = compensate_dead_zone(u, d)
+        if abs(out) > 1.0:
+            clipped, out = True, (1.0 if out > 0 else -1.0)
+        sent.append(out)
+        linear.append(0.0 if abs(out) <= d else out - (d if out > 0 else -d))
+    return sent, linear, clipped

@@ -118,6 +118,7 @@ static uint64_t edge_cycle(const fil_t *f, int w) {
 }
 
 void fil_encoders_plan(fil_t *f, uint64_t from, uint64_t to, const int32_t counts[FIL_WHEELS]) {
+  if (to < from) to = from;  // a run to a cycle already passed (the last instruction overshot it)
   f->run_from = from;
   f->run_to = to;
   for (int w = 0; w < FIL_WHEELS; ++w) {
