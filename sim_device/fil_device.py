@@ -132,16 +132,21 @@ class FirmwareInTheLoop:
         return t
 
     def service(self, now: float) -> None:
+        # The AVR runs to the points of the 1 ms grid only: a call between them (a target taking
+        # effect, the end of an advance_to) needs no run, and a run costs a process handover.
+        # Downlink bytes queued meanwhile carry their own cycle.
         until = self._cycles(now)
-        if until > self._cycle or self._out:
-            self._run(until, now)
+        until -= until % self._quantum
+        if until > self._cycle:
+            t = until / self.f_cpu
+            self._run(until, t)
+            self._t_then, self._pose_then = t, self._pose()
         while self._pending_targets and self._pending_targets[0][0] <= now + 1e-12:
             _, channel, target = self._pending_targets.popleft()
             if 0 <= channel < 3:
                 targets = list(self._targets)
                 targets[channel] = target
                 self._targets = tuple(targets)
-        self._t_then, self._pose_then = now, self._pose()
 
     def close(self) -> None:
         proc, self._proc = getattr(self, "_proc", None), None

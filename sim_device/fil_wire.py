@@ -21,7 +21,7 @@ RECORD = struct.Struct("<BBBBIQ")
 HELLO, UART, MAESTRO, TRIGGER, LOOP, WARN, DONE = (ord(c) for c in "HUMTLWD")
 DONE_REACHED, DONE_PAUSED, DONE_STOPPED = 0, 1, 2
 WARNINGS = {1: "trigger_during_echo", 2: "not_a_trigger", 3: "rx_overrun", 4: "edges_too_dense",
-            5: "mini_ssc_framing", 6: "echo_unasked"}
+            5: "mini_ssc_framing", 6: "echo_unasked", 7: "pin_not_released"}
 
 
 def arduino_byte_time_s(baud: int, f_cpu: int = 16_000_000) -> float:

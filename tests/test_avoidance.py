@@ -32,7 +32,7 @@ def test_the_paper_scenario_passes_both_obstacles_and_returns_to_the_line():
     emu, record, planner = run_world("two_obstacles")
     assert emu.collisions == 0
     assert min(r["clearance_m"] for r in record.rows) >= 0.05
-    assert [e.kind for e in planner.events] == ["detour", "rejoined", "detour", "rejoined"]
+    assert [e.kind for e in planner.events if e.kind != "widen"] == ["detour", "rejoined", "detour", "rejoined"]
     rejoins = [abs(c["true_y_m"]) for p, c in zip(record.rows, record.rows[1:])
                if p.get("mode") == "detour" and c.get("mode") == "track"]
     assert len(rejoins) == 2 and max(rejoins) <= 0.02

@@ -5,7 +5,7 @@ import json
 
 
 from host.commands import CliError
-from host.commands.common import Progress, add_port_options, open_link
+from host.commands.common import Progress, add_port_options, finite, open_link
 
 
 def add_parser(subparsers):
@@ -14,8 +14,9 @@ def add_parser(subparsers):
         description="Follow a trajectory (line, ellipse, figure8, or a drawn trajectory file) with a controller over "
                     "--port. The trajectory starts where the robot stands. Ctrl-C or any error stops the motors.")
     add_port_options(parser)
-    parser.add_argument("--trajectory", default="line", metavar="FILE|line|ellipse|figure8",
-                        help="a built-in name or a CSV/JSON file of drawn points (default line)")
+    parser.add_argument("--trajectory", default=None, metavar="FILE|line|ellipse|figure8",
+                        help="a built-in name or a CSV/JSON file of drawn points (default line; with --cloud "
+                             "and --route roadmap: route to its end instead of the map's goal)")
     parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc", "open", "fapc-nopredict",
                                                                  "fapc-noadapt"])
     parser.add_argument("--speed", type=float, default=None, metavar="M_S", help="cruise speed (default 0.3)")
@@ -23,6 +24,25 @@ def add_parser(subparsers):
     parser.add_argument("--log", default=None, metavar="FILE", help="write a .jsonl or .csv log of every sample")
     parser.add_argument("--plot", default=None, metavar="FILE.png", help="plot reference, odometry and truth")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    cloud = parser.add_argument_group("cloud (docs/cloud.md)")
+    cloud.add_argument("--cloud", default=None, metavar="URL",
+                       help="use the cloud service at URL: route on its roadmap, PDC gains, adaptation")
+    cloud.add_argument("--map", default=None, metavar="ID[=WORLD]",
+                       help="the service's map to route on; uploaded from WORLD if the service lacks it "
+                            "(default: an emu:// port's world, uploaded if missing)")
+    cloud.add_argument("--adapt", default="robot", choices=["robot", "cloud"],
+                       help="where the FAPC's adaptive law runs (default robot; cloud: slow estimates from "
+                            "streamed telemetry, blended in)")
+    cloud.add_argument("--route", default="roadmap", choices=["roadmap", "trajectory"],
+                       help="roadmap (default): plan from the robot to the map's goal on the cloud's roadmap and "
+                            "follow it with sonar avoidance; trajectory: follow --trajectory as without --cloud")
+    cloud.add_argument("--cloud-token", default=None, help="bearer token (default: $KIWI_CLOUD_TOKEN)")
+    cloud.add_argument("--cloud-wait-s", type=float, default=10.0, metavar="S",
+                       help="longest wait for the map, the first plan and the gains before the motors start "
+                            "(default 10)")
+    cloud.add_argument("--no-pace", action="store_true",
+                       help="with an emu:// port, run the lockstep emulator as fast as it goes instead of at the "
+                            "wall clock's pace")
     parser.set_defaults(func=run)
     return parser
 
@@ -53,12 +73,14 @@ def run(args) -> int:
     speed = 0.3 if args.speed is None else args.speed
     if not 0.01 <= speed <= robot.limits.max_speed_m_s:
         raise CliError(f"--speed {speed:g} m/s must be within 0.01-{robot.limits.max_speed_m_s:g} m/s (limits.max_speed_m_s)")
-    try:
-        reference = load_reference(args.trajectory, speed, robot)
-    except TrajectoryError as exc:
-        raise CliError(str(exc)) from None
     if args.plot and not args.plot.lower().endswith(".png"):
         raise CliError(f"--plot {args.plot} must end in .png")
+    if args.cloud:
+        return _run_cloud(args, robot, cfg, speed)
+    try:
+        reference = load_reference(args.trajectory or "line", speed, robot)
+    except TrajectoryError as exc:
+        raise CliError(str(exc)) from None
     try:
         log = RunLog(args.log)
     except ValueError as exc:
@@ -80,6 +102,40 @@ def run(args) -> int:
     result = summarize(record, reference.duration_s)
     result.update(controller=args.controller, trajectory=reference.name, link=link.summary(),
                   collisions=emulator.collisions if emulator else None, source="ground truth" if emulator else "odometry")
+    return _report(args, result, record, reference, emulator, robot)
+
+
+def _run_cloud(args, robot, cfg, speed) -> int:
+    from host.cloud.robot_run import run_cloud
+    from host.eval.metrics import summarize
+    from host.planner.trajectory import TrajectoryError
+    from host.runlog import RunLog
+
+    finite("--cloud-wait-s", args.cloud_wait_s, 0, 600, "s")
+    try:
+        log = RunLog(args.log)
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    try:
+        record, reference, cloud, emulator, link_summary = run_cloud(args, robot, cfg, speed, log)
+    except TrajectoryError as exc:
+        raise CliError(str(exc)) from None
+    finally:
+        log.close()
+    result = summarize(record, reference.duration_s)
+    result.update(controller=args.controller, trajectory=reference.name, link=link_summary, cloud=cloud,
+                  collisions=emulator.collisions if emulator else None, source="ground truth" if emulator else "odometry",
+                  min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator else None)
+    code = _report(args, result, record, reference, emulator, robot)
+    if not args.json:
+        loop = cloud["loop"]
+        print(f"  cloud: {cloud.get('route_source', 'trajectory')}; controller step {loop['controller_step_us']['p99']} us "
+              f"p99; loop period {loop['period_ms']['median']} / {loop['period_ms']['p99']} / {loop['period_ms']['max']} ms "
+              f"(median / p99 / max), {loop['skipped_samples']} samples skipped; stopped: {record.stopped_by}")
+    return code
+
+
+def _report(args, result, record, reference, emulator, robot) -> int:
     if args.plot:
         _plot(args.plot, record, emulator, robot)
     if args.json:

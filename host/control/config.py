@@ -36,6 +36,7 @@ _RANGES = {
     "avoidance.safety_distance_m": (0.1, 3.0, "m"), "avoidance.stop_distance_m": (0.02, 1.0, "m"),
     "avoidance.assumed_radius_m": (0.01, 2.0, "m"), "avoidance.margin_m": (0.0, 1.0, "m"),
     "avoidance.rejoin_m": (0.0, 3.0, "m"),
+    "avoidance.sweep_amplitude_deg": (0.0, 60.0, "deg"), "avoidance.sweep_period_s": (0.2, 20.0, "s"),
 }
 _LISTS = {"fuzzy.centers"}
 _BOOLS = {"prediction.enabled"}

@@ -17,10 +17,13 @@ import numpy as np
 from host.control.base import RefPoint, wrap_angle
 from host.planner.obstacles import Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
+from host.planner.sweep import weave
 from host.planner.trajectory import from_path
 
 FORWARD_HALF_ANGLE_RAD = math.radians(35)  # a sensor "looks along the motion" within this
+SIDE_HALF_ANGLE_RAD = math.radians(75)  # and diagonally ahead within this
 STEP_M = 0.03
+WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
 
 
 @dataclass
@@ -39,6 +42,7 @@ class AvoidancePlanner:
         self.margin = cfg["avoidance.margin_m"]
         self.rejoin = cfg["avoidance.rejoin_m"]
         self.r_robot = robot.body.radius_m
+        self.sweep = (math.radians(cfg["avoidance.sweep_amplitude_deg"]), cfg["avoidance.sweep_period_s"])
         self.sensors = robot.sonar.angles_rad
         self.mount = robot.sonar.mount_radius_m
         self.track = PathIndex(list(path_xy))
@@ -51,13 +55,19 @@ class AvoidancePlanner:
         self.hits: list[tuple[float, float]] = []
         self._detour_end_s = 0.0
         self._avoiding: Obstacle | None = None
+        self._side = 0
+        self._planned_need = 0.0
 
     # ---- the reference the controller follows -------------------------------------------
     def _set_reference(self, trajectory, t0: float, index: PathIndex) -> None:
         self.trajectory, self.t0, self.current = trajectory, t0, index
 
     def reference(self, t: float) -> RefPoint:
-        return self.trajectory(t - self.t0)
+        ref = self.trajectory(t - self.t0)
+        if self.stopped or not self.sweep[0]:
+            return ref
+        offset, rate = weave(t, *self.sweep)
+        return RefPoint(ref.x_m, ref.y_m, ref.heading_rad + offset, ref.vx_m_s, ref.vy_m_s, ref.wz_rad_s + rate)
 
     @property
     def end_s(self) -> float:
@@ -83,29 +93,49 @@ class AvoidancePlanner:
         bearing = wrap_angle(pose[2] + self.sensors[sonar_sensor] - motion)
         point, origin = echo_point(pose, self.sensors[sonar_sensor], self.mount, distance)
         self.hits.append(point)
-        if abs(bearing) > FORWARD_HALF_ANGLE_RAD:
+        if abs(bearing) > SIDE_HALF_ANGLE_RAD:
             return
-        # Only what stands on (or next to) the path ahead matters.
+        # Every echo ahead or diagonally ahead joins an obstacle, at any range: an obstacle beside
+        # the line is seen from afar by the forward cone, then lost in the blind sector between
+        # the cones as the robot comes closer. What matters is whether its disc reaches into the
+        # corridor the robot's disc sweeps, within the safety distance.
         s_robot = self.current.progress(pose)
         s_hit, lateral = self.current.locate(point)
-        if s_hit < s_robot or abs(lateral) > self.r_robot + self.margin + self.assumed_r:
+        if s_hit < s_robot or abs(lateral) > self.r_robot + self.margin + 2 * self.assumed_r:
             return
         obstacle = next((o for o in self.obstacles if o.near(point, 0.15)), None)
         if obstacle is None:
             obstacle = Obstacle(assumed_radius_m=self.assumed_r)
             self.obstacles.append(obstacle)
         obstacle.add(point, origin)
+        forward = abs(bearing) <= FORWARD_HALF_ANGLE_RAD
         if self.mode == "detour":
-            if distance < self.stop_distance:
+            if forward and distance < self.stop_distance:
                 self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, at ({point[0]:.2f}, {point[1]:.2f})")
+            elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
+                self._plan_detour(t, pose, obstacle, motion, keep_side=True)
             return
-        if distance < self.stop_distance:
+        if forward and distance < self.stop_distance:
             self._stop(t, pose, f"obstacle {distance:.2f} m ahead, too close to pass: at ({point[0]:.2f}, {point[1]:.2f})")
-        elif distance < self.safety:
-            self._plan_detour(t, pose, obstacle, motion)
+            return
+        blocking = self._blocking(pose, s_robot)
+        if blocking is not None:
+            self._plan_detour(t, pose, blocking, motion)
+
+    def _blocking(self, pose, s_robot: float):
+        """The nearest known obstacle whose disc reaches into the robot's corridor within the
+        safety distance ahead, or None."""
+        best = None
+        for o in self.obstacles:
+            s_o, lat = self.current.locate((o.x_m, o.y_m))
+            ahead = s_o - o.radius_m - s_robot
+            if abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount:
+                if best is None or ahead < best[0]:
+                    best = (ahead, o)
+        return None if best is None else best[1]
 
     # ---- detours and stops ---------------------------------------------------------------
-    def _side(self, obstacle: Obstacle, motion: float) -> int:
+    def _choose_side(self, obstacle: Obstacle, motion: float) -> int:
         """+1 to pass on the left of the direction of motion, -1 on the right."""
         _, lateral = self.track.locate((obstacle.x_m, obstacle.y_m))
         if abs(lateral) > 0.03:
@@ -119,9 +149,13 @@ class AvoidancePlanner:
         heading = self._heading
         return min(range(len(self.sensors)), key=lambda i: abs(wrap_angle(heading + self.sensors[i] - world_angle)))
 
-    def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float) -> None:
+    def _need(self, obstacle: Obstacle, side: int) -> float:
+        _, lat_obs = self.track.locate((obstacle.x_m, obstacle.y_m))
+        return side * lat_obs + obstacle.radius_m + self.r_robot + self.margin + min(obstacle.uncertainty_m, 0.15)
+
+    def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False) -> None:
         self._heading = pose[2]
-        side = self._side(obstacle, motion)
+        side = self._side if keep_side else self._choose_side(obstacle, motion)
         track = self.track
         # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
         # would otherwise cut the corner towards the obstacle.
@@ -131,8 +165,15 @@ class AvoidancePlanner:
         if s_end - s_start < 2 * STEP_M:
             self._stop(t, pose, "no room to detour before the end of the track")
             return
-        need = side * lat_obs + obstacle.radius_m + self.r_robot + self.margin
+        need = self._need(obstacle, side)
         offsets = detour_offsets(s_start, s_end, s_obs, need)
+        if keep_side:
+            # Widening under way: start from where the robot is beside the track and blend into
+            # the wider bump over the next 30 cm.
+            n_now = max(0.0, side * track.locate((pose[0], pose[1]), window=60)[1])
+            blend = 0.3
+            offsets = [(si, max(ni, n_now * max(0.0, 1.0 - (si - s_start) / blend) ** 2 * (3 - 2 * max(0.0, 1.0 - (si - s_start) / blend))
+                                if si - s_start < blend else ni)) for si, ni in offsets]
         points = [track.point_at(si, side * ni) for si, ni in offsets]
         # The rest of the track keeps its own points (a straight track needs few).
         rest = [track.point_at(s_end, 0.0)] + [p for p, si in zip(track.points, track.s) if si > s_end + STEP_M]
@@ -143,8 +184,8 @@ class AvoidancePlanner:
         self._set_reference(trajectory, t, index)
         self._detour_end_s = index.locate(track.point_at(s_end, 0.0))[0]
         self.mode = "detour"
-        self._avoiding = obstacle
-        self.events.append(AvoidanceEvent(t, "detour", dict(
+        self._avoiding, self._side, self._planned_need = obstacle, side, need
+        self.events.append(AvoidanceEvent(t, "widen" if keep_side else "detour", dict(
             obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
             side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
             along_axis_m=round((s_end - s_start) / 2, 3))))

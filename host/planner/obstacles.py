@@ -5,6 +5,9 @@ import math
 from dataclasses import dataclass, field
 
 
+CONE_HALF_TAN = math.tan(math.radians(11.0 / 2))  # the PING))) cone, paper section VI
+
+
 @dataclass
 class Obstacle:
     """A circle fitted to the echo points: centre behind the nearest point, radius at least the
@@ -17,6 +20,10 @@ class Obstacle:
 
     def add(self, point, from_xy) -> None:
         self.points.append(point)
+        # Where in its cone the echo came from is unknown: sideways it may be off by the cone's
+        # half-width at that range. The nearest echo bounds it best.
+        rng = math.hypot(point[0] - from_xy[0], point[1] - from_xy[1])
+        self.uncertainty_m = min(self.uncertainty_m, rng * CONE_HALF_TAN)
         # The sonar sees the near surface: the centre lies an assumed radius beyond it, along the
         # ray from the robot. Averaged over the echoes.
         cx = cy = 0.0
@@ -33,6 +40,7 @@ class Obstacle:
     def __post_init__(self):
         self._froms: list = []
         self.radius_m = self.assumed_radius_m
+        self.uncertainty_m = float("inf")
 
     def near(self, point, within_m: float) -> bool:
         return math.hypot(point[0] - self.x_m, point[1] - self.y_m) <= self.radius_m + within_m

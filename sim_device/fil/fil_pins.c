@@ -73,6 +73,8 @@ void fil_echo_answer(fil_t *f, uint32_t holdoff, uint32_t width) {
 void fil_echo_service(fil_t *f) {
   const uint64_t now = f->avr->cycle;
   if (f->echo_state == ECHO_WAIT_RISE && now >= f->echo_rise) {
+    if (f->ddr_b & (1u << f->echo_sensor))  // the PING))) would be driving against the MCU
+      fil_emit(f, FIL_REP_WARN, FIL_WARN_PIN_NOT_RELEASED, 0, (uint32_t)f->echo_sensor, now);
     drive_sonar(f, f->echo_sensor, 1);
     f->echo_state = ECHO_HIGH;
   }

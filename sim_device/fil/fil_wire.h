@@ -55,4 +55,5 @@ enum {
   FIL_WARN_EDGES_TOO_DENSE = 4,      // value = cycles between two edges of one encoder (< 160)
   FIL_WARN_MINI_SSC_FRAMING = 5,     // value = byte: a Maestro byte out of Mini SSC order
   FIL_WARN_ECHO_UNASKED = 6,         // an 'E' with no trigger pending (ignored)
+  FIL_WARN_PIN_NOT_RELEASED = 7,     // value = sensor: still an output when its echo begins
 };

@@ -38,12 +38,20 @@ def create_app(config: ServiceConfig) -> FastAPI:
         if map_id not in state.store.maps:
             state.store.put(map_id, world, Planning().model_dump())
 
+    modules = [importlib.import_module(f"host.cloud.service.routes.{name}") for name in ROUTE_MODULES]
+
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         state.precomputer = Precomputer(state.store, config.max_concurrent_precomputes,
                                         config.precompute_timeout_s, config.refresh_s)
         state.precomputer.start()
+        for module in modules:  # a route module's own workers (routes/__init__.py)
+            if hasattr(module, "on_startup"):
+                module.on_startup(state)
         yield
+        for module in modules:
+            if hasattr(module, "on_shutdown"):
+                module.on_shutdown(state)
         await state.precomputer.stop()
 
     app = FastAPI(title="kiwi cloud", version=API_VERSION, lifespan=lifespan,
@@ -51,8 +59,8 @@ def create_app(config: ServiceConfig) -> FastAPI:
     app.state.kiwi = state
     # Only documents the scheme in the OpenAPI schema; BearerAuth below enforces it on every request.
     bearer = HTTPBearer(auto_error=False, description="required when the service was started with a token")
-    for name in ROUTE_MODULES:
-        router = importlib.import_module(f"host.cloud.service.routes.{name}").router
+    for module in modules:
+        router = module.router
         http_only = not any(isinstance(route, APIWebSocketRoute) for route in router.routes)
         app.include_router(router, dependencies=[Security(bearer)] if http_only else [])
 

@@ -1,7 +1,7 @@
 """What every route module shares: the config, the map store and the precomputer (also for future services)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from fastapi import HTTPException, Request
 
@@ -15,6 +15,7 @@ class ServiceState:
     config: ServiceConfig
     store: MapStore
     precomputer: Precomputer | None = None
+    services: dict = field(default_factory=dict)  # what route modules start in their on_startup(state) hooks
 
 
 def service_state(request: Request) -> ServiceState:

@@ -5,8 +5,9 @@ the shared state through `Depends(service_state)` (host/cloud/service/state.py):
 map store and the precomputer with its bounded process pool. Heavy work goes to that pool (or a
 pool of the module's own, started in an `on_startup(state)` hook), never into a handler.
 
-Two services will be added the same way: `gains` (controller gain synthesis) and `adaptation`
-(the adaptive law's slow updates from telemetry streamed over a WebSocket).
+A module may define `on_startup(state)` and `on_shutdown(state)` (called by create_app's lifespan)
+and keep what it starts in `state.services`: `gains` (controller gain synthesis, its own process
+pool) and `adaptation` (the adaptive law's slow updates from streamed telemetry) do.
 """
 
-ROUTE_MODULES = ("health", "maps", "roadmaps", "updates")
+ROUTE_MODULES = ("health", "maps", "roadmaps", "updates", "gains", "adaptation")
