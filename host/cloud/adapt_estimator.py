@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-WINDOW = 8            # sample intervals per regression window (~0.12 s at 15 ms)
+WINDOW = 4            # sample intervals per regression window (~60 ms at 15 ms; 8 biased b low by 10-20 %)
 NOISE_M_S = 0.01      # assumed noise of a window's speed difference: sets the prior's weight
 PRIOR_REL = (0.1, 0.5, 0.5)   # prior standard deviation of a, b, d, relative to nominal
 U_MARGIN = 0.05       # samples need |u| above the dead-zone estimate plus this (model valid there)

@@ -119,10 +119,14 @@ def run_cloud(args, robot, cfg, speed, log):
             reference = load_reference(args.trajectory or "line", speed, robot)
         progress = Progress(reference.duration_s + 1.0, f"run {args.controller} (cloud)")
 
+        speeds = []
+
         def on_sample(row, command, m):
             clock(row, command, m)
             log.write(_flat(row))
             progress.update(m.t_s)
+            if "v_hat" in command.info:
+                speeds.append(command.info["v_hat"])
 
         session = ControlSession(link, robot, controller, reference, cfg, origin, emulator=emulator,
                                  on_sample=on_sample, planner_factory=factory)
@@ -130,6 +134,7 @@ def run_cloud(args, robot, cfg, speed, log):
         sys.setswitchinterval(0.0005)
         gc.collect()
         gc.freeze()
+        info["loop_started_s"] = time.monotonic()
         try:
             record = session.run()
         finally:
@@ -141,6 +146,8 @@ def run_cloud(args, robot, cfg, speed, log):
         link.close()
     info["loop"] = clock.figures(record, robot.link.telemetry_period_s)
     _finish(info, session, client, fetch, stream, controller)
+    if speeds:
+        info["effective_b"] = effective_b(controller, cfg, speeds, stream, info.pop("loop_started_s"))
     return record, reference, info, emulator, summary
 
 
@@ -170,3 +177,26 @@ def _finish(info, session, client, fetch, stream, controller) -> None:
                                   version=est.version if est else None,
                                   b_over_nominal=[round(b / nominal_b, 3) for b in supported_b(est)] if est else None,
                                   dead_zone=[round(d, 4) for d in est.dead_zone] if est else None)
+
+
+def effective_b(controller, cfg, speeds, stream, started_s) -> dict:
+    """b of each wheel's blended model at its median running speed, over nominal: the robot's, and the cloud's in time."""
+    from host.control.fuzzy import memberships
+
+    inner = getattr(controller, "inner", controller)
+    nominal = inner.nominal
+    typical = []
+    for i in range(3):
+        running = sorted(abs(v[i]) for v in speeds if abs(v[i]) > 0.05)
+        typical.append(running[len(running) // 2] if running else 0.0)
+    h = [memberships(v / nominal.v_max_m_s, cfg.fuzzy_centers) for v in typical]
+
+    def ratio(b_rules):
+        return [round(sum(w * b for w, b in zip(hi, bi)) / nominal.b, 3) for hi, bi in zip(h, b_rules)]
+
+    out = {"speed_m_s": [round(v, 3) for v in typical],
+           "robot": ratio([[r.b for r in w.rules] for w in inner.wheels]) if hasattr(inner, "wheels") else None}
+    if stream is not None:
+        out["cloud_history"] = [[round(e.received_s - started_s, 2), e.version, ratio(e.b)] for e in stream.history
+                                if e.version > 0]
+    return out

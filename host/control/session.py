@@ -72,6 +72,9 @@ class ControlSession:
         m = Measurement(0.0, 0.0, tuple(c * mpc for c in first.counts), self.origin, self.delay.initial_s)
         self.controller.reset(m)
         end = self.reference.duration_s + self.settle_s
+        # However the planner moves the end (detours, re-plans), a run ends: three times the
+        # track's own time plus half a minute, then a safe stop with the reason.
+        limit = 3.0 * self.reference.duration_s + 30.0
         planner, ref_fn = self.planner, self.ref_fn
         if planner is not None:
             ref_fn = planner.reference
@@ -112,5 +115,8 @@ class ControlSession:
             if self.on_progress is not None:
                 self.on_progress(t, end)
             if t >= end:
+                break
+            if t >= limit:
+                record.stopped_by = f"run stopped after {limit:.0f} s, the time limit of this trajectory"
                 break
         record.duration_s = last - t0

@@ -7,6 +7,7 @@ import multiprocessing
 from collections import OrderedDict
 
 from host.cloud import gains_math
+from host.cloud.service.worker_watchdog import exit_with_parent
 
 log = logging.getLogger("kiwi.cloud")
 
@@ -32,7 +33,7 @@ class GainsPool:
 
     def _new_pool(self):
         # Spawned, not forked: the service process runs an event loop and threads.
-        pool = multiprocessing.get_context("spawn").Pool(self.workers)
+        pool = multiprocessing.get_context("spawn").Pool(self.workers, initializer=exit_with_parent)
         pool.apply_async(gains_math.warm_up)  # cvxpy's import and first solve, before anyone waits for them
         return pool
 

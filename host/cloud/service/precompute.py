@@ -9,6 +9,7 @@ from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
 from host.cloud.service.store import MapStore, RoadmapRecord
+from host.cloud.service.worker_watchdog import exit_with_parent
 
 log = logging.getLogger("kiwi.cloud")
 
@@ -45,7 +46,8 @@ class Precomputer:
 
     def _new_pool(self) -> ProcessPoolExecutor:
         # Spawned workers: forking a process that runs an event loop and threads is unsafe.
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
+        return ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=exit_with_parent)
 
     def start(self) -> None:
         self._tasks = [asyncio.create_task(self._worker()) for _ in range(self.workers)]
