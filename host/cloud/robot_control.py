@@ -10,6 +10,8 @@ attribute read each, no lock, no I/O):
   difference each sample, inside the projection box of (18); then the sample's telemetry (the
   speed estimates, the command that acted over the last interval, e and the memberships) is
   appended to the stream's bounded queue.
+
+`effective_b` summarises a run: each wheel's blended b at its running speed, robot's and cloud's.
 """
 from __future__ import annotations
 
@@ -99,3 +101,26 @@ class CloudTuned:
         self.sent.add(t1 + m.delay_s, tuple((t - neutral) * d / span for t, d in zip(command.targets, self.directions)))
         self.t_prev = t1
         self.seq += 1
+
+
+def effective_b(controller, cfg, speeds, stream, started_s) -> dict:
+    """b of each wheel's blended model at its median running speed, over nominal: the robot's, and the cloud's in time."""
+    inner = getattr(controller, "inner", controller)
+    nominal = getattr(inner, "nominal", None)
+    if nominal is None:
+        return None
+    typical = []
+    for i in range(3):
+        running = sorted(abs(v[i]) for v in speeds if abs(v[i]) > 0.05)
+        typical.append(running[len(running) // 2] if running else 0.0)
+    h = [memberships(v / nominal.v_max_m_s, cfg.fuzzy_centers) for v in typical]
+
+    def ratio(b_rules):
+        return [round(sum(w * b for w, b in zip(hi, bi)) / nominal.b, 3) for hi, bi in zip(h, b_rules)]
+
+    out = {"speed_m_s": [round(v, 3) for v in typical],
+           "robot": ratio([[r.b for r in w.rules] for w in inner.wheels]) if hasattr(inner, "wheels") else None}
+    if stream is not None:
+        out["cloud_history"] = [[round(e.received_s - started_s, 2), e.version, ratio(e.b)] for e in stream.history
+                                if e.version > 0]
+    return out

@@ -7,8 +7,11 @@ clear of the obstacles the map knows, so an echo from one of them (within the co
 its surface) is not news: the avoidance planner sees only the others, the ones the map does not
 know, and reacts to those alone. Each cycle CloudRoute hands the echo points found since the
 last cycle to the cloud client (report_points: deque appends, sent by the client's own thread)
-and tells the client where the robot is (query: one reference store). Nothing here waits on the network; the route the robot follows
-is the one it started with, whatever the service does meanwhile.
+and tells the client where the robot is (query: one reference store).
+
+The robot keeps the route it started with, whatever the service does meanwhile; a safe stop
+of the avoidance planner (a blocked detour, an obstacle too close to pass) stands. Nothing here
+waits on the network.
 """
 from __future__ import annotations
 
@@ -72,3 +75,4 @@ class CloudRoute:
                 self.client.report_points(near, self.report_radius_m)
                 self.reported += len(near)
         self.client.query((pose[0], pose[1]), self.goal)
+

@@ -35,8 +35,8 @@ def _cloud_controller(args, robot, cfg, token):
     return make_controller(args.controller, robot, cfg), None, None
 
 
-def _route(args, robot, cfg, origin, token, speed, accel, info):
-    """(reference, planner_factory, client) for --route roadmap."""
+def _route(args, robot, cfg, token, speed, accel, info):
+    """(origin, reference, planner_factory, client) for --route roadmap; the robot stands at the map's start."""
     from host.cloud.client import CloudClient
     from host.cloud.robot_map import MapError, ensure_map, local_world, parse_map
     from host.cloud.robot_route import CloudRoute, route_path, straight
@@ -57,6 +57,8 @@ def _route(args, robot, cfg, origin, token, speed, accel, info):
             world_dict, info["map_source"] = local_world(world), f"local world ({exc})"
     except MapError as exc:
         raise CliError(str(exc)) from None
+    pose = world_dict.get("start", {})
+    origin = (pose.get("x_m", 0.0), pose.get("y_m", 0.0), math.radians(pose.get("heading_deg", 0.0)))
     start = (origin[0], origin[1])
     if args.trajectory:
         goal = placed(load_reference(args.trajectory, speed, robot), origin)[1][-1]
@@ -83,13 +85,15 @@ def _route(args, robot, cfg, origin, token, speed, accel, info):
     c, s = math.cos(oh), math.sin(oh)
     local = [(c * (x - ox) + s * (y - oy), -s * (x - ox) + c * (y - oy)) for x, y in path]
     reference = from_path("route", local, speed, accel)
-    known = world_from_dict(world_dict, f"map {map_id}")
-    return reference, lambda p: CloudRoute(AvoidancePlanner(robot, cfg, p, speed, accel), client, goal, robot,
-                                           known), client
+    # Echoes of mapped obstacles are filtered out only when the route was planned around them.
+    known = world_from_dict(world_dict, f"map {map_id}") if info["route_source"].startswith("cloud") else None
+    return origin, reference, lambda p: CloudRoute(AvoidancePlanner(robot, cfg, p, speed, accel), client, goal,
+                                                   robot, known), client
 
 
 def run_cloud(args, robot, cfg, speed, log):
     """Runs the session; returns (record, result extras, emulator, link summary)."""
+    from host.cloud.robot_control import effective_b
     from host.cloud.robot_loop import LoopClock
     from host.commands.common import Progress, open_link
     from host.commands.run import _flat, load_reference
@@ -98,27 +102,27 @@ def run_cloud(args, robot, cfg, speed, log):
     if args.adapt == "cloud" and args.controller != "fapc":
         raise CliError("--adapt cloud needs --controller fapc (the cloud estimates the FAPC's rule models)")
     token = args.cloud_token if args.cloud_token is not None else os.environ.get("KIWI_CLOUD_TOKEN") or None
-    controller, fetch, stream = _cloud_controller(args, robot, cfg, token)
-    try:
-        link = open_link(args, robot)
-    except BaseException:
-        for worker in (fetch, stream):
-            if worker is not None:
-                worker.stop()
-        raise
-    emulator = getattr(link.port, "emulator", None)
-    origin = emulator.plant.pose if emulator else (0.0, 0.0, 0.0)
     accel = robot.limits.max_accel_m_s2 / 2
-    info, client, factory = {"url": args.cloud, "adapt": args.adapt, "route": args.route}, None, None
-    clock = LoopClock(pace=emulator is not None and not args.no_pace)
+    info, client, link = {"url": args.cloud, "adapt": args.adapt, "route": args.route}, None, None
+    controller, fetch, stream = _cloud_controller(args, robot, cfg, token)
     switch = sys.getswitchinterval()
     try:
+        # Everything that waits on the network comes before the link is opened: telemetry that
+        # queued up meanwhile would be stale samples for the loop's first cycles.
+        origin = None
         if args.route == "roadmap":
-            reference, factory, client = _route(args, robot, cfg, origin, token, speed, accel, info)
+            origin, reference, factory, client = _route(args, robot, cfg, token, speed, accel, info)
         else:
-            reference = load_reference(args.trajectory or "line", speed, robot)
+            reference, factory = load_reference(args.trajectory or "line", speed, robot), None
+        link = open_link(args, robot)
+        emulator = getattr(link.port, "emulator", None)
+        if origin is None:
+            origin = emulator.plant.pose if emulator else (0.0, 0.0, 0.0)
+        elif emulator is not None and math.dist(emulator.plant.pose[:2], origin[:2]) > 0.05:
+            raise CliError(f"the map's start {origin[:2]} is not where the emulated robot stands "
+                           f"{tuple(round(v, 3) for v in emulator.plant.pose[:2])}")
+        clock = LoopClock(pace=emulator is not None and not args.no_pace)
         progress = Progress(reference.duration_s + 1.0, f"run {args.controller} (cloud)")
-
         speeds = []
 
         def on_sample(row, command, m):
@@ -134,20 +138,26 @@ def run_cloud(args, robot, cfg, speed, log):
         sys.setswitchinterval(0.0005)
         gc.collect()
         gc.freeze()
-        info["loop_started_s"] = time.monotonic()
+        started = time.monotonic()
         try:
             record = session.run()
         finally:
             progress.close()
+    except BaseException:
+        for worker in (fetch, stream, client):
+            if worker is not None:
+                worker.stop()
+        raise
     finally:
         sys.setswitchinterval(switch)
         gc.unfreeze()
-        summary = link.summary()
-        link.close()
+        if link is not None:
+            summary = link.summary()
+            link.close()
     info["loop"] = clock.figures(record, robot.link.telemetry_period_s)
     _finish(info, session, client, fetch, stream, controller)
     if speeds:
-        info["effective_b"] = effective_b(controller, cfg, speeds, stream, info.pop("loop_started_s"))
+        info["effective_b"] = effective_b(controller, cfg, speeds, stream, started)
     return record, reference, info, emulator, summary
 
 
@@ -157,6 +167,10 @@ def _finish(info, session, client, fetch, stream, controller) -> None:
         info.update(echo_points=len(planner.hits), known_echoes=planner.known_echoes, reported_points=planner.reported,
                     detours=sum(e.kind == "detour" for e in planner.events), stopped=planner.stopped)
     if client is not None:
+        # The motors are stopped: the echoes still queued get a moment (bounded) to reach the service.
+        deadline = time.monotonic() + 2.0
+        while client.status().reports_pending and client.status().connected and time.monotonic() < deadline:
+            time.sleep(0.05)
         status = client.status()
         client.stop(2.0)
         keys = ("roadmaps_accepted", "reports_sent", "reports_dropped", "network", "plans", "edges_pruned")
@@ -178,25 +192,3 @@ def _finish(info, session, client, fetch, stream, controller) -> None:
                                   b_over_nominal=[round(b / nominal_b, 3) for b in supported_b(est)] if est else None,
                                   dead_zone=[round(d, 4) for d in est.dead_zone] if est else None)
 
-
-def effective_b(controller, cfg, speeds, stream, started_s) -> dict:
-    """b of each wheel's blended model at its median running speed, over nominal: the robot's, and the cloud's in time."""
-    from host.control.fuzzy import memberships
-
-    inner = getattr(controller, "inner", controller)
-    nominal = inner.nominal
-    typical = []
-    for i in range(3):
-        running = sorted(abs(v[i]) for v in speeds if abs(v[i]) > 0.05)
-        typical.append(running[len(running) // 2] if running else 0.0)
-    h = [memberships(v / nominal.v_max_m_s, cfg.fuzzy_centers) for v in typical]
-
-    def ratio(b_rules):
-        return [round(sum(w * b for w, b in zip(hi, bi)) / nominal.b, 3) for hi, bi in zip(h, b_rules)]
-
-    out = {"speed_m_s": [round(v, 3) for v in typical],
-           "robot": ratio([[r.b for r in w.rules] for w in inner.wheels]) if hasattr(inner, "wheels") else None}
-    if stream is not None:
-        out["cloud_history"] = [[round(e.received_s - started_s, 2), e.version, ratio(e.b)] for e in stream.history
-                                if e.version > 0]
-    return out

@@ -1,0 +1,105 @@
+"""`kiwi run --cloud`: route on the cloud's roadmap with sonar avoidance and reports; cloud dead, or killed mid-run."""
+import json
+import subprocess
+import sys
+import time
+import tomllib
+
+import httpx
+import pytest
+
+from host.cloud.devserver import ROOT, ServiceProcess, free_port
+from sim_device.world import scenario_path
+
+
+def kiwi(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "host.cli", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+def run_json(*args):
+    result = kiwi("run", "--speed", "0.5", "--json", *args)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+@pytest.fixture(scope="module")
+def service():
+    with ServiceProcess() as s:
+        yield s
+
+
+def test_the_robot_uploads_its_map_and_follows_the_cloud_route(service):
+    out = run_json("--port", "emu://two_obstacles", "--cloud", service.url, "--no-pace")
+    cloud = out["cloud"]
+    assert cloud["map_source"] == "uploaded" and cloud["route_source"].startswith("cloud roadmap")
+    assert cloud["plan_waypoints"] > 2 and cloud["route_length_m"] > 4.05  # around the two obstacles
+    assert out["collisions"] == 0 and out["arrival_s"] is not None and out["final_error_cm"] < 3
+    # Echoes of the obstacles the map knows are not news: no detour, nothing reported.
+    assert cloud["known_echoes"] > 10 and cloud["detours"] == 0 and cloud["reported_points"] == 0
+    assert cloud["loop"]["skipped_samples"] == 0 and cloud["loop"]["controller_step_us"]["median"] < 2000
+    again = run_json("--port", "emu://two_obstacles", "--cloud", service.url, "--no-pace")
+    assert again["cloud"]["map_source"] == "service"
+
+
+def test_unknown_obstacles_are_avoided_and_reported(service):
+    world = tomllib.loads(scenario_path("two_obstacles").read_text())
+    blind = {k: v for k, v in world.items() if k != "circle"}  # the map does not know the obstacles
+    assert httpx.put(f"{service.url}/v1/maps/blind", json={"world": blind}).status_code == 201
+    service.wait_roadmap("blind")
+    out = run_json("--port", "emu://two_obstacles", "--cloud", service.url, "--map", "blind", "--no-pace")
+    cloud = out["cloud"]
+    assert cloud["plan_waypoints"] == 2  # the straight line: the roadmap sees nothing in the way
+    assert cloud["detours"] == 2 and out["collisions"] == 0 and out["arrival_s"] is not None
+    assert cloud["reported_points"] > 5 and cloud["client"]["reports_sent"] == cloud["reported_points"]
+    info = httpx.get(f"{service.url}/v1/maps/blind").json()
+    assert info["reported_obstacles"] > 0 and info["map_version"] > 1
+    near = [c for c in info["world"]["circle"] if abs(c["x_m"] - 1.5) < 0.4 or abs(c["x_m"] - 3.0) < 0.4]
+    assert len(near) == len(info["world"]["circle"])  # every merged echo lies at one of the two obstacles
+
+
+def test_with_the_cloud_dead_the_robot_takes_the_straight_line_and_avoids():
+    dead = f"http://127.0.0.1:{free_port()}"
+    out = run_json("--port", "emu://two_obstacles", "--cloud", dead, "--cloud-wait-s", "1", "--no-pace")
+    cloud = out["cloud"]
+    assert cloud["map_source"].startswith("local world") and cloud["route_source"].startswith("fallback")
+    assert cloud["detours"] == 2 and out["collisions"] == 0 and out["arrival_s"] is not None
+
+
+def test_with_the_service_killed_mid_run_the_robot_finishes_its_last_plan():
+    service = ServiceProcess("--inject-latency-ms", "50").start()
+    try:
+        proc = subprocess.Popen([sys.executable, "-m", "host.cli", "run", "--port", "emu://two_obstacles", "--cloud",
+                                 service.url, "--trajectory", "line", "--speed", "0.5", "--json"], cwd=ROOT,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:  # the run has its plan once the service saw the map uploaded
+            if httpx.get(service.url + "/v1/health").json()["roadmaps_completed"]:
+                break
+            time.sleep(0.1)
+        time.sleep(3.0)  # well into the paced run (~6 s of motion)
+        service.kill()
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        service.kill()
+    assert proc.returncode == 0, stderr
+    out = json.loads(stdout)
+    cloud = out["cloud"]
+    assert cloud["route_source"].startswith("cloud roadmap") and cloud["goal"] == [2.0, 0.0]
+    assert out["collisions"] == 0 and out["arrival_s"] is not None and out["final_error_cm"] < 3
+    assert cloud["client"]["network"] > 0 or not cloud["client"]["state"] == "fresh"
+    loop = cloud["loop"]
+    assert loop["skipped_samples"] == 0 and 14.0 <= loop["period_ms"]["median"] <= 16.0
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--port", "emu://empty", "--controller", "pid", "--adapt", "cloud"], "--adapt cloud needs --controller fapc"),
+    (["--port", "emu://empty", "--map", "bad id!"], "map id 'bad id!'"),
+    (["--port", "emu://empty", "--cloud-wait-s", "-1"], "--cloud-wait-s = -1 s must be within"),
+])
+def test_bad_cloud_options_are_one_line(args, words):
+    result = kiwi("run", "--cloud", f"http://127.0.0.1:{free_port()}", *args)
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0], result.stderr
+
