@@ -5,7 +5,7 @@ frame layer is the host's codec (the same bytes the firmware's parser is tested 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 from host.protocol import frames as fr
@@ -64,7 +64,6 @@ class FirmwareStats:
     sonar_no_echo: int = 0
     errors_at_stats: int = 0
     skipped_at_stats: int = 0
-    extra: dict = field(default_factory=dict)
 
 
 class FirmwareModel:

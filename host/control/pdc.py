@@ -4,13 +4,10 @@ from __future__ import annotations
 import numpy as np
 
 from host.control.base import Command, Measurement, ReferenceFn
-from host.control.fapc import V_LIMIT_FRACTION
 from host.control.fuzzy import memberships
 from host.control.lmi import pdc_gains
-from host.control.outer_loop import OuterLoop
-from host.control.wheel_bank import WheelBank
+from host.control.nominal_loop import NominalWheelController
 from host.control.wheel_model import WheelModel, actuate, targets_from_commands
-from host.kinematics import Kinematics
 
 # Box of tracking states (integral of speed error m, speed error m/s) over which |u| <= 1 holds.
 STATE_BOX = (0.02, 0.1)
@@ -26,26 +23,17 @@ def synthesize(robot, cfg):
     return [tuple(float(v) for v in k.ravel()) for k in gains], p
 
 
-class PdcController:
+class PdcController(NominalWheelController):
     name = "pdc"
 
     def __init__(self, robot, cfg, gains=None):
-        self.kin = Kinematics(robot)
-        self.nominal = WheelModel.nominal(robot)
+        super().__init__(robot, cfg)
         self.centers = cfg.fuzzy_centers
         self.gains = gains if gains is not None else synthesize(robot, cfg)[0]
-        self.bank = WheelBank(robot.meters_per_count, self.kin.body_jacobian_inverse)
-        self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
-        self.directions = robot.wheels.direction
         self.z = [0.0, 0.0, 0.0]
-        self.saturated = False
-
-    def _model(self, i, v):
-        return self.nominal.a, self.nominal.b
 
     def reset(self, m: Measurement) -> None:
-        self.bank.reset(m.t_s, m.travel_m)
-        self.outer.reset()
+        super().reset(m)
         self.z = [0.0, 0.0, 0.0]
 
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:

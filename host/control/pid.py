@@ -2,11 +2,8 @@
 from __future__ import annotations
 
 from host.control.base import Command, Measurement, ReferenceFn
-from host.control.fapc import V_LIMIT_FRACTION
-from host.control.outer_loop import OuterLoop
-from host.control.wheel_bank import WheelBank
+from host.control.nominal_loop import NominalWheelController
 from host.control.wheel_model import WheelModel, actuate, targets_from_commands
-from host.kinematics import Kinematics
 
 
 class WheelPid:
@@ -29,25 +26,13 @@ class WheelPid:
         return self.nominal.steady_command(v_ref) + (self.kp * e + self.kd * de) / self.g + self.integral
 
 
-class PidController:
+class PidController(NominalWheelController):
     name = "pid"
 
     def __init__(self, robot, cfg):
-        self.kin = Kinematics(robot)
-        self.nominal = WheelModel.nominal(robot)
+        super().__init__(robot, cfg)
         self.pids = [WheelPid(self.nominal, cfg["pid.kp"], cfg["pid.ki"], cfg["pid.kd"], cfg["pid.integral_limit"])
                      for _ in range(3)]
-        self.bank = WheelBank(robot.meters_per_count, self.kin.body_jacobian_inverse)
-        self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
-        self.directions = robot.wheels.direction
-        self.saturated = False
-
-    def _model(self, i, v):
-        return self.nominal.a, self.nominal.b
-
-    def reset(self, m: Measurement) -> None:
-        self.bank.reset(m.t_s, m.travel_m)
-        self.outer.reset()
 
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:
         v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
