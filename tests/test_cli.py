@@ -66,3 +66,13 @@ def test_info_reports_identity_and_statistics():
     assert report["measured_period_ms"] == pytest.approx(15.0, abs=0.1)
     assert report["mcu"]["frames_ok"] >= 2
     assert report["holding"] is True
+
+
+def test_every_subcommand_prints_its_help():
+    from host.cli import SUBCOMMANDS, build_parser
+
+    parser = build_parser()
+    for name in SUBCOMMANDS:
+        with pytest.raises(SystemExit) as exit_info:
+            parser.parse_args([name, "--help"])
+        assert exit_info.value.code == 0, name

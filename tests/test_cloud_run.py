@@ -58,6 +58,37 @@ def test_unknown_obstacles_are_avoided_and_reported(service):
     assert len(near) == len(info["world"]["circle"])  # every merged echo lies at one of the two obstacles
 
 
+def test_a_wall_the_map_lacks_is_found_and_the_route_repaired_through_the_gap(service):
+    world = tomllib.loads(scenario_path("wall_gap").read_text())
+    blind = {k: v for k, v in world.items() if k != "wall"}  # the map does not know the dividing wall
+    assert httpx.put(f"{service.url}/v1/maps/wall_blind", json={"world": blind}).status_code == 201
+    service.wait_roadmap("wall_blind")
+    out = run_json("--port", "emu://wall_gap", "--cloud", service.url, "--map", "wall_blind", "--no-pace")
+    cloud = out["cloud"]
+    assert cloud["plan_waypoints"] == 2  # straight at the wall: the roadmap sees nothing in the way
+    # The detour alone cannot pass a wall: it stops, the route is repaired around what was
+    # reported, and the robot arrives through the gap beyond the wall's end (y < 1.3 m).
+    assert cloud["repairs"] >= 1 and cloud["stopped"] is None, cloud["stopped"]
+    assert out["collisions"] == 0 and out["min_clearance_cm"] >= 5 and out["arrival_s"] is not None
+    assert out["final_error_cm"] < 3
+    info = httpx.get(f"{service.url}/v1/maps/wall_blind").json()
+    assert info["reported_obstacles"] > 0
+    on_wall = [c for c in info["world"]["circle"] if abs(c["x_m"] - 3.0) < 0.2 and c["y_m"] > 1.2]
+    assert len(on_wall) >= 0.8 * len(info["world"]["circle"])  # what it told the cloud is the wall
+
+
+def test_a_stop_stands_when_no_repaired_route_exists(service, tmp_path):
+    world = tomllib.loads(scenario_path("wall_gap").read_text())
+    blind = {k: v for k, v in world.items() if k != "wall"}
+    assert httpx.put(f"{service.url}/v1/maps/sealed_blind", json={"world": blind}).status_code == 201
+    service.wait_roadmap("sealed_blind")
+    sealed = tmp_path / "sealed.toml"  # the wall closes the gap: the goal is cut off
+    sealed.write_text(scenario_path("wall_gap").read_text().replace("y1_m = 1.3", "y1_m = 0.0"))
+    out = run_json("--port", f"emu://{sealed}", "--cloud", service.url, "--map", "sealed_blind", "--no-pace")
+    assert out["collisions"] == 0 and out["arrival_s"] is None and out["min_clearance_cm"] >= 5
+    assert "no repaired route" in out["cloud"]["stopped"], out["cloud"]["stopped"]
+
+
 def test_with_the_cloud_dead_the_robot_takes_the_straight_line_and_avoids():
     dead = f"http://127.0.0.1:{free_port()}"
     out = run_json("--port", "emu://two_obstacles", "--cloud", dead, "--cloud-wait-s", "1", "--no-pace")

@@ -99,13 +99,14 @@ def truth_figures(path: Path, world, radius: float, goal) -> dict:
                 final_error_cm=round(100 * math.dist((last["x_m"], last["y_m"]), goal), 1))
 
 
-def route_run(label: str, latency_ms: float | None, map_spec: str, kill_at_x: float | None = None) -> None:
+def route_run(label: str, latency_ms: float | None, map_spec: str, kill_at_x: float | None = None,
+              world_name: str = "two_obstacles") -> None:
     robot = load_robot()
-    world = load_world(scenario_path("two_obstacles"))
+    world = load_world(scenario_path(world_name))
     with tempfile.TemporaryDirectory() as tmp:
         truth = Path(tmp) / "truth.jsonl"
         port = free_port()
-        emulator = subprocess.Popen([*KIWI, "emulate", "--tcp", str(port), "--world", "two_obstacles",
+        emulator = subprocess.Popen([*KIWI, "emulate", "--tcp", str(port), "--world", world_name,
                                      "--truth-log", str(truth)], cwd=ROOT, stdout=subprocess.PIPE,
                                     stderr=subprocess.DEVNULL, text=True)
         emulator.stdout.readline()  # "serving on ..."
@@ -137,7 +138,8 @@ def route_run(label: str, latency_ms: float | None, map_spec: str, kill_at_x: fl
         step, period = loop["controller_step_us"], loop["period_ms"]
         print(f"  {label}: {cloud['route_source']}, {cloud['route_length_m']:.2f} m; collisions {t['collisions']}, "
               f"min clearance {t['min_clearance_cm']} cm, final error {t['final_error_cm']} cm, stopped by "
-              f"{cloud.get('stopped') or 'the end of the route'}; detours {cloud['detours']}, echoes reported "
+              f"{cloud.get('stopped') or 'the end of the route'}; detours {cloud['detours']}, route repairs "
+              f"{cloud['repairs']} {cloud['repair_ms']} ms, arrival {out['arrival_s'] or '-'} s; echoes reported "
               f"{cloud['reported_points']} (sent {cloud['client']['reports_sent']}), client {cloud['client']['state']}"
               f"{f', service killed at x = {killed_at:.2f} m' if killed_at else ''}")
         print(f"      controller step median / p99 / max {step['median']:.0f} / {step['p99']:.0f} / {step['max']:.0f} us; "
@@ -147,38 +149,55 @@ def route_run(label: str, latency_ms: float | None, map_spec: str, kill_at_x: fl
               f"waited {cloud.get('plan_wait_s', 0):.2f} s for the plan before the start")
 
 
-def main() -> int:
+def main(argv: list[str]) -> int:
+    sections = set(argv) or {"gains", "adapt", "route", "repair"}
+    if not sections <= {"gains", "adapt", "route", "repair"}:
+        print(f"usage: bench_cloud_run.py [gains] [adapt] [route] [repair] (unknown: {' '.join(sorted(sections))})",
+              file=sys.stderr)
+        return 2
     with tempfile.TemporaryDirectory() as tmp:
-        world = tomllib_blind(Path(tmp))
-        print("gain synthesis (P of (17) and the PDC LMIs):")
-        gains()
-        print("adaptive law on the cloud vs on the robot (paced lockstep emulator, emu://empty?gain=G):")
-        adaptation(Path(tmp))
-        print("kiwi run --cloud on two_obstacles in real time (kiwi emulate --tcp), FAPC at 0.5 m/s, map uploaded "
-              "by the robot:")
-        for latency in (0, 50, 200, 1000):
-            route_run(f"{latency:4d} ms", latency, "two_obstacles=two_obstacles")
-        route_run("   0 ms, service SIGKILLed mid-run", 0, "two_obstacles=two_obstacles", kill_at_x=1.0)
-        route_run("no service at all", None, "two_obstacles=two_obstacles")
-        print("the same with a map that does not know the obstacles (straight route; sonar avoidance, echoes reported):")
-        for latency in (0, 0, 0, 1000, 1000, 1000):
-            route_run(f"{latency:4d} ms", latency, f"blind={world}")
+        if "gains" in sections:
+            print("gain synthesis (P of (17) and the PDC LMIs):")
+            gains()
+        if "adapt" in sections:
+            print("adaptive law on the cloud vs on the robot (paced lockstep emulator, emu://empty?gain=G):")
+            adaptation(Path(tmp))
+        if "route" in sections:
+            print("kiwi run --cloud on two_obstacles in real time (kiwi emulate --tcp), FAPC at 0.5 m/s, map uploaded "
+                  "by the robot:")
+            for latency in (0, 50, 200, 1000):
+                route_run(f"{latency:4d} ms", latency, "two_obstacles=two_obstacles")
+            route_run("   0 ms, service SIGKILLed mid-run", 0, "two_obstacles=two_obstacles", kill_at_x=1.0)
+            route_run("no service at all", None, "two_obstacles=two_obstacles")
+            print("the same with a map that does not know the obstacles (straight route; sonar avoidance, echoes "
+                  "reported):")
+            for latency in (0, 0, 0, 1000, 1000, 1000):
+                route_run(f"{latency:4d} ms", latency, f"blind={tomllib_blind(Path(tmp))}")
+        if "repair" in sections:
+            print("wall_gap with a map that does not know the dividing wall (the detour is blocked, the route "
+                  "repaired):")
+            walled = tomllib_blind(Path(tmp), "wall_gap")
+            for latency in (0, 0, 0, 1000, 1000, 1000):
+                route_run(f"{latency:4d} ms", latency, f"wall_blind={walled}", world_name="wall_gap")
     return 0
 
 
-def tomllib_blind(directory: Path) -> Path:
+def tomllib_blind(directory: Path, name: str = "two_obstacles") -> Path:
+    """The world's bounds, start, goal and track without its obstacles: a map that knows none of them."""
     import tomllib
 
-    world = tomllib.loads(scenario_path("two_obstacles").read_text())
-    lines = ['name = "blind"', 'description = "two_obstacles without its obstacles"']
+    world = tomllib.loads(scenario_path(name).read_text())
+    lines = [f'name = "{name}_blind"', f'description = "{name} without its obstacles"']
     for table in ("bounds", "start", "goal", "track"):
+        if table not in world:
+            continue
         lines.append(f"[{table}]")
         lines += [f"{k} = {json.dumps(v) if not isinstance(v, bool) else str(v).lower()}" for k, v in world[table].items()]
-    path = directory / "blind.toml"
+    path = directory / f"{name}_blind.toml"
     path.write_text("\n".join(lines) + "\n")
     return path
 
 
 if __name__ == "__main__":
     os.environ.setdefault("PYTHONUNBUFFERED", "1")
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:]))

@@ -88,6 +88,13 @@ class CloudClient:
         self._planning.request = request  # one reference store: atomic, and nothing waits on it
         return self._planning.latest
 
+    def replan(self, start, goal) -> int:
+        """Asks for a fresh plan from start (a stopped robot's repair); returns the number that the
+        answer's Plan.request_id reaches. Everything reported before this call is in that plan."""
+        self.query(start, goal)
+        self._planning.forced += 1
+        return self._planning.forced
+
     def wait_for_plan(self, start, goal, timeout_s: float) -> Plan | None:
         """Not for the loop: asks and waits up to timeout_s for a plan to this goal."""
         self.query(start, goal)

@@ -31,11 +31,15 @@ class PlanningWorker:
         # The loop's latest (start, goal): a plain attribute it overwrites each cycle, no lock, no wake-up.
         self.request: tuple[tuple[float, float], tuple[float, float]] | None = None
         self._planned_goal: tuple[float, float] | None = None
+        # replan(): the loop stores a higher number after its reports; read before the reports are taken.
+        self.forced = 0
+        self._forced_done = 0
         self.latest: Plan | None = None          # replaced whole, never mutated: readers need no lock
         self.edges_alive: int | None = None
 
     def run(self) -> None:
         while True:
+            forced = self.forced
             try:
                 events = [self.inbox.get(timeout=_REQUEST_POLL_S)]
             except queue.Empty:
@@ -47,7 +51,7 @@ class PlanningWorker:
                     break
             while self.found:
                 events.append(("obstacle", self.found.popleft()))
-            replan = False
+            replan, found = False, []
             for event in events:
                 kind = event[0]
                 if kind == "stop":
@@ -57,13 +61,16 @@ class PlanningWorker:
                     replan = True
                 elif kind == "obstacle":
                     self.local[event[1].ident] = event[1]
-                    replan |= self._block(event[1]) > 0 or self._plan_crosses(event[1])
+                    found.append(event[1])
                 elif kind == "acked":
                     for ident in event[1]:
                         self.acked[ident] = event[2]
+            if found:
+                replan |= self._block(found) > 0 or self._plan_crosses(found)
             # A new goal needs a plan; a moving start alone does not (the path still leads there).
             request = self.request
-            if request is not None and (replan or request[1] != self._planned_goal):
+            if request is not None and (replan or request[1] != self._planned_goal or forced != self._forced_done):
+                self._forced_done = forced
                 self._replan(request)
 
     def _install(self, message: RoadmapMessage) -> None:
@@ -73,31 +80,24 @@ class PlanningWorker:
             self.local.pop(ident, None)
             self.acked.pop(ident, None)
         self.planner, self.message = planner, message
-        for obstacle in self.local.values():
-            self._block(obstacle)
+        self._block(list(self.local.values()))
         self.edges_alive = planner.alive_edge_count
 
-    def _block(self, obstacle: LocalObstacle) -> int:
-        if self.planner is None:
+    def _block(self, obstacles: list[LocalObstacle]) -> int:
+        if self.planner is None or not obstacles:
             return 0
-        if obstacle.kind == "circle":
-            removed = self.planner.block_circle(*obstacle.values)
-        else:
-            removed = self.planner.block_segment(*obstacle.values)
+        removed = self.planner.block(*_arrays(obstacles))
         self.counters["edges_pruned"] += removed
         self.edges_alive = self.planner.alive_edge_count
         return removed
 
-    def _plan_crosses(self, obstacle: LocalObstacle) -> bool:
-        """Whether the current path passes too close to a new obstacle (its hops may not be roadmap edges)."""
+    def _plan_crosses(self, obstacles: list[LocalObstacle]) -> bool:
+        """Whether the current path passes too close to new obstacles (its hops may not be roadmap edges)."""
         plan = self.latest
         if plan is None or not plan.ok or self.planner is None:
             return False
         pts = np.array(plan.waypoints)
-        if obstacle.kind == "circle":
-            local = ObstacleSet(np.array([obstacle.values]), np.zeros((0, 4)), (), None)
-        else:
-            local = ObstacleSet(np.zeros((0, 3)), np.array([obstacle.values]), (), None)
+        local = ObstacleSet(*_arrays(obstacles), (), None)
         return not local.segments_clear(pts[:-1], pts[1:], self.planner.clearance_m).all()
 
     def _replan(self, request) -> None:
@@ -108,4 +108,11 @@ class PlanningWorker:
         result = self.planner.query(start, goal)
         self.counters["plans"] += 1
         self.latest = Plan(result.ok, tuple(map(tuple, result.waypoints.tolist())), result.length_m, start, goal,
-                           self.message.version, result.reason, result.query_s * 1e3, time.monotonic())
+                           self.message.version, result.reason, result.query_s * 1e3, time.monotonic(),
+                           self._forced_done)
+
+
+def _arrays(obstacles: list[LocalObstacle]) -> tuple[np.ndarray, np.ndarray]:
+    circles = [o.values for o in obstacles if o.kind == "circle"]
+    segments = [o.values for o in obstacles if o.kind != "circle"]
+    return np.array(circles, float).reshape(-1, 3), np.array(segments, float).reshape(-1, 4)

@@ -19,6 +19,7 @@ class Plan:
     reason: str
     query_ms: float
     computed_at_s: float       # time.monotonic() when it was made
+    request_id: int = 0        # the latest replan() it answers: made after that call, with every report before it
 
 
 @dataclass(frozen=True)

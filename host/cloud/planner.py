@@ -61,15 +61,20 @@ class RoadmapPlanner:
 
     def block_circle(self, x_m: float, y_m: float, radius_m: float) -> int:
         """Adds a round obstacle; returns how many edges it removed."""
-        circle = np.array([[x_m, y_m, radius_m]])
-        self.obstacles = self.obstacles.with_circles(circle)
-        return self._prune(ObstacleSet(circle, np.zeros((0, 4)), (), None))
+        return self.block(np.array([[x_m, y_m, radius_m]]), np.zeros((0, 4)))
 
     def block_segment(self, x1_m: float, y1_m: float, x2_m: float, y2_m: float) -> int:
         """Adds a thin obstacle (a wall seen by the sonars); returns how many edges it removed."""
-        segment = np.array([[x1_m, y1_m, x2_m, y2_m]])
-        self.obstacles = self.obstacles.with_segments(segment)
-        return self._prune(ObstacleSet(np.zeros((0, 3)), segment, (), None))
+        return self.block(np.zeros((0, 3)), np.array([[x1_m, y1_m, x2_m, y2_m]]))
+
+    def block(self, circles: np.ndarray, segments: np.ndarray) -> int:
+        """Adds obstacles found together (a burst of echoes): one pass over the edges for all of them."""
+        circles, segments = np.asarray(circles, float).reshape(-1, 3), np.asarray(segments, float).reshape(-1, 4)
+        if len(circles):
+            self.obstacles = self.obstacles.with_circles(circles)
+        if len(segments):
+            self.obstacles = self.obstacles.with_segments(segments)
+        return self._prune(ObstacleSet(circles, segments, (), None))
 
     def _connections(self, point: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
         """Visible nodes near `point` and their distances; None when the point itself collides."""

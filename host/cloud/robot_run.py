@@ -165,7 +165,8 @@ def _finish(info, session, client, fetch, stream, controller) -> None:
     planner = session.planner
     if planner is not None:
         info.update(echo_points=len(planner.hits), known_echoes=planner.known_echoes, reported_points=planner.reported,
-                    detours=sum(e.kind == "detour" for e in planner.events), stopped=planner.stopped)
+                    detours=sum(e.kind == "detour" for e in planner.events), stopped=planner.stopped,
+                    repairs=planner.repairs, repair_ms=[round(v, 1) for v in planner.repair_ms])
     if client is not None:
         # The motors are stopped: the echoes still queued get a moment (bounded) to reach the service.
         deadline = time.monotonic() + 2.0

@@ -22,7 +22,7 @@ def add_parser(subparsers):
                         help=f"comma-separated (default {','.join(CONTROLLERS)}; also fapc-nopredict, fapc-noadapt)")
     parser.add_argument("--scenarios", default=",".join(SCENARIOS), help=f"comma-separated of {', '.join(SCENARIOS)}")
     parser.add_argument("--disturbances", default=DEFAULT_DISTURBANCES,
-                        help=f"comma-separated of {', '.join(DISTURBANCES)}")
+                        help=f"comma-separated of {', '.join(DISTURBANCES)}".replace("%", "%%"))
     parser.add_argument("--seeds", type=int, default=3, help="runs per case, seeds 1..N (default 3)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
     parser.add_argument("--out", default="out/eval", help="directory for the plots and eval.json")

@@ -114,6 +114,11 @@ class AvoidancePlanner:
                 self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, at ({point[0]:.2f}, {point[1]:.2f})")
             elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
                 self._plan_detour(t, pose, obstacle, motion, keep_side=True)
+            elif abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount:
+                # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
+                # stop while there is room, rather than wait for it to come dead ahead.
+                self._stop(t, pose, f"detour blocked: echo {lateral:+.2f} m beside it, "
+                                    f"{s_hit - s_robot:.2f} m along, at ({point[0]:.2f}, {point[1]:.2f})")
             return
         if forward and distance < self.stop_distance:
             self._stop(t, pose, f"obstacle {distance:.2f} m ahead, too close to pass: at ({point[0]:.2f}, {point[1]:.2f})")
@@ -189,6 +194,20 @@ class AvoidancePlanner:
             obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
             side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
             along_axis_m=round((s_end - s_start) / 2, 3))))
+
+    def retrack(self, t: float, pose, path_xy, why: str) -> None:
+        """A new track from where the robot stands (a repaired route): the stop is lifted and the
+        obstacles seen so far are left to the route, which was planned around them."""
+        self.track = PathIndex(list(path_xy))
+        self._set_reference(from_path("track", self.track.points, self.cruise, self.accel), t, PathIndex(self.track.points))
+        self.mode, self.stopped, self.obstacles, self._avoiding = "track", None, [], None
+        self.events.append(AvoidanceEvent(t, "retrack", dict(why=why, x_m=pose[0], y_m=pose[1],
+                                                             length_m=round(self.track.length_m, 3))))
+
+    def stop(self, t: float, pose, reason: str) -> None:
+        """A safe stop ordered from outside (a detour the map says cannot pass)."""
+        if not self.stopped:
+            self._stop(t, pose, reason)
 
     def _stop(self, t: float, pose, reason: str) -> None:
         here = (pose[0], pose[1])
