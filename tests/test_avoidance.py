@@ -1,10 +1,13 @@
-"""Avoidance on the paper's two-obstacle scenario, and the detour's geometry."""
+"""Avoidance on the paper's two-obstacle scenario, on other worlds and seeded random ones, and the detour's geometry."""
+import bisect
 import math
+
 import pytest
 
 import sim_device
 from host.control.config import load_controller_config
 from host.control.session import ControlSession
+from host.eval.avoidance_runs import avoidance_run, random_world
 from host.eval.cases import make_controller
 from host.link import Link
 from host.planner import trajectory as tr
@@ -33,8 +36,9 @@ def test_the_paper_scenario_passes_both_obstacles_and_returns_to_the_line():
     assert emu.collisions == 0
     assert min(r["clearance_m"] for r in record.rows) >= 0.05
     assert [e.kind for e in planner.events if e.kind != "widen"] == ["detour", "rejoined", "detour", "rejoined"]
-    rejoins = [abs(c["true_y_m"]) for p, c in zip(record.rows, record.rows[1:])
-               if p.get("mode") == "detour" and c.get("mode") == "track"]
+    times = [r["t_s"] for r in record.rows]
+    rejoins = [abs(record.rows[bisect.bisect_left(times, e.t_s)]["true_y_m"]) for e in planner.events
+               if e.kind == "rejoined"]
     assert len(rejoins) == 2 and max(rejoins) <= 0.02
     end = record.rows[-1]
     assert math.dist((end["true_x_m"], end["true_y_m"]), (4.0, 0.0)) <= 0.03
@@ -49,3 +53,34 @@ def test_the_detour_leaves_and_rejoins_tangentially_and_clears_the_obstacle():
     assert math.degrees(math.atan2(n[1] - n[0], s[1] - s[0])) < 50
     abeam = min(range(len(s)), key=lambda i: abs(s[i] - 1.0))
     assert n[abeam] == pytest.approx(0.5, abs=0.01)
+
+
+def _outcome_is_safe(r) -> None:
+    assert r["collisions"] == 0, r["stopped"]
+    assert r["arrived"] or r["stopped"], r["events"]  # an arrival, or a safe stop with its reason
+
+
+@pytest.mark.parametrize("seed", range(1, 13))
+def test_seeded_random_obstacles_never_collide(seed, tmp_path):
+    r = avoidance_run(random_world(tmp_path, seed), seed, False, ROBOT, CFG)
+    _outcome_is_safe(r)
+    assert r["clearance_cm"] > 0
+
+
+@pytest.mark.parametrize("seed", range(1, 7))
+def test_seeded_random_obstacles_under_the_combined_disturbances_never_collide(seed, tmp_path):
+    _outcome_is_safe(avoidance_run(random_world(tmp_path, seed), seed, True, ROBOT, CFG))
+
+
+@pytest.mark.parametrize("world", ["corridor", "room", "wall_gap"])
+def test_walled_worlds_end_in_arrival_or_a_safe_stop(world):
+    # Without a map the sonar's discs make walls look like large obstacles: these runs may end in
+    # a safe stop (the route on the cloud's map knows the walls, tests/test_cloud_run.py).
+    r = avoidance_run(world, 1, False, ROBOT, CFG)
+    _outcome_is_safe(r)
+
+
+def test_a_wall_across_the_track_ends_in_a_safe_stop_with_its_reason():
+    r = avoidance_run("wall_gap", 1, False, ROBOT, CFG)
+    _outcome_is_safe(r)
+    assert not r["arrived"] and ("blocked" in r["stopped"] or "too close" in r["stopped"])

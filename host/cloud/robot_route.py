@@ -80,7 +80,13 @@ class CloudRoute:
 
     @property
     def stopped(self) -> str | None:
-        return None if self._waiting_since is not None else self.planner.stopped
+        """The stop's reason once it stands: not while the robot looks round or waits for a repair."""
+        if self._waiting_since is not None or self._repairable():
+            return None
+        return self.planner.stopped
+
+    def _repairable(self) -> bool:
+        return bool(self.planner.stopped) and not self._final and self.client is not None and self.repairs < MAX_REPAIRS
 
     @property
     def mode(self) -> str:
@@ -106,7 +112,7 @@ class CloudRoute:
             self.known_echoes += 1
         events = len(self.planner.events)
         self.planner.update(t, pose, sonar_sensor, sonar_cm, new_reading)
-        if len(self.planner.events) > events and self.planner.events[-1].kind in ("detour", "widen"):
+        if len(self.planner.events) > events and self.planner.events[-1].kind in ("detour", "widen", "chain"):
             self._check_detour(t, pose)
         if self.client is None:
             return
@@ -124,6 +130,8 @@ class CloudRoute:
         elif self.planner.stopped and not self._final and self.repairs >= MAX_REPAIRS:
             self._final = True
             self.planner.stopped += f"; the route was repaired {MAX_REPAIRS} times already"
+        elif self.planner.stopped and not self._final and self.planner.sweeping(t):
+            pass  # looking round first: what it sees is reported before the repair is asked for
         elif self.planner.stopped and not self._final:
             self._waiting_since, self._waiting_wall_s = t, time.monotonic()
             self._asked = self.client.replan(here, self.goal)

@@ -1,6 +1,7 @@
 """`kiwi demo`: the paper's two-obstacle experiment (Fig. 8) on the emulator with FAPC and avoidance."""
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import urllib.parse
@@ -73,9 +74,11 @@ def _result(record, planner, emulator, robot, track) -> dict:
     goal = track.to_m
     arrival = next((r["t_s"] for r, p in zip(rows, truth) if math.dist(p, goal) <= 0.03), None)
     path_length = sum(math.dist(a, b) for a, b in zip(truth, truth[1:]))
-    # After each obstacle: the ground truth's distance from the line when the planner rejoins it.
-    rejoins = [round(100 * abs(cur["true_y_m"]), 2) for prev, cur in zip(rows, rows[1:])
-               if prev.get("mode") == "detour" and cur.get("mode") == "track"]
+    # After each obstacle: the ground truth's distance from the line when the planner rejoins it
+    # (the next detour may start in that same cycle).
+    times = [r["t_s"] for r in rows]
+    rejoins = [round(100 * abs(rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)]["true_y_m"]), 2)
+               for e in planner.events if e.kind == "rejoined"]
     planner_us = sorted(record.planner_us)
     return dict(time_s=arrival, arrived=arrival is not None, stopped=record.stopped_by,
                 path_length_m=round(path_length, 3), min_clearance_cm=round(100 * min(r["clearance_m"] for r in rows), 2),

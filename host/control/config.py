@@ -35,11 +35,12 @@ _RANGES = {
     "estimation.learn_noise_s": (0.0, 60.0, "s"),
     "avoidance.safety_distance_m": (0.1, 3.0, "m"), "avoidance.stop_distance_m": (0.02, 1.0, "m"),
     "avoidance.assumed_radius_m": (0.01, 2.0, "m"), "avoidance.margin_m": (0.0, 1.0, "m"),
-    "avoidance.rejoin_m": (0.0, 3.0, "m"),
+    "avoidance.rejoin_m": (0.0, 3.0, "m"), "avoidance.max_offset_m": (0.2, 5.0, "m"),
     "avoidance.sweep_amplitude_deg": (0.0, 60.0, "deg"), "avoidance.sweep_period_s": (0.2, 20.0, "s"),
+    "avoidance.stationary_sweep_step_deg": (1.0, 60.0, "deg"), "avoidance.stationary_sweep_steps": (1, 12, ""),
 }
 _LISTS = {"fuzzy.centers"}
-_BOOLS = {"prediction.enabled"}
+_BOOLS = {"prediction.enabled", "avoidance.sweep_at_start", "avoidance.sweep_after_stop"}
 
 
 @dataclass(frozen=True)

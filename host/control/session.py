@@ -92,8 +92,7 @@ class ControlSession:
                 planner.update(t, pose, sample.sonar.sensor, sample.sonar.distance_cm, sample.new_sonar)
                 record.planner_us.append((time.perf_counter() - start) * 1e6)
                 end = planner.end_s + self.settle_s
-                if planner.stopped:
-                    record.stopped_by = planner.stopped
+                record.stopped_by = planner.stopped or "done"  # a stop may be lifted (a repaired route)
             start = time.perf_counter()
             command = self.controller.step(m, ref_fn)
             record.step_us.append((time.perf_counter() - start) * 1e6)

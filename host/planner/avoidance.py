@@ -15,14 +15,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from host.control.base import RefPoint, wrap_angle
-from host.planner.obstacles import Obstacle, echo_point
+from host.planner.obstacles import CONE_HALF_TAN, Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
-from host.planner.sweep import weave
+from host.planner.sweep import StationarySweep, weave
 from host.planner.trajectory import from_path
 
 FORWARD_HALF_ANGLE_RAD = math.radians(35)  # a sensor "looks along the motion" within this
 SIDE_HALF_ANGLE_RAD = math.radians(75)  # and diagonally ahead within this
 STEP_M = 0.03
+SETTLE_BEFORE_SWEEP_S = 0.5  # after a stop, stand still this long before turning to look round
 WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
 
 
@@ -45,9 +46,26 @@ class AvoidancePlanner:
         self.sweep = (math.radians(cfg["avoidance.sweep_amplitude_deg"]), cfg["avoidance.sweep_period_s"])
         self.sensors = robot.sonar.angles_rad
         self.mount = robot.sonar.mount_radius_m
+        # The sweep at rest (sweep.py): every sensor pings at each 15-degree step.
+        self._stationary = (math.radians(cfg["avoidance.stationary_sweep_step_deg"]),
+                            int(cfg["avoidance.stationary_sweep_steps"]),
+                            len(self.sensors) * robot.sonar.spacing_s, robot.limits.max_yaw_rate_rad_s)
+        self.sweep_after_stop = cfg["avoidance.sweep_after_stop"]
         self.track = PathIndex(list(path_xy))
-        self._set_reference(from_path("track", self.track.points, cruise_m_s, accel_m_s2), 0.0, PathIndex(self.track.points))
-        self.mode = "track"
+        track = from_path("track", self.track.points, cruise_m_s, accel_m_s2)
+        self._weave_t0 = 0.0
+        self._after_sweep = None
+        self._motion_at_rest: float | None = None
+        if cfg["avoidance.sweep_at_start"]:
+            start = self.track.points[0]
+            self._set_reference(StationarySweep(start, 0.0, *self._stationary), 0.0, PathIndex(self.track.points))
+            self._after_sweep = track
+            (x0, y0), (x1, y1) = self.track.points[0], self.track.point_at(0.05, 0.0)
+            self._motion_at_rest = math.atan2(y1 - y0, x1 - x0)
+            self.mode = "sweep"
+        else:
+            self._set_reference(track, 0.0, PathIndex(self.track.points))
+            self.mode = "track"
         self.stopped: str | None = None
         self.obstacles: list[Obstacle] = []
         self.events: list[AvoidanceEvent] = []
@@ -57,6 +75,8 @@ class AvoidancePlanner:
         self._avoiding: Obstacle | None = None
         self._side = 0
         self._planned_need = 0.0
+        self._planned_for: list[Obstacle] = []   # every obstacle a detour was planned around
+        self._offsets: list[tuple[float, float]] = []   # the detour in the track's frame: (s, offset towards _side)
 
     # ---- the reference the controller follows -------------------------------------------
     def _set_reference(self, trajectory, t0: float, index: PathIndex) -> None:
@@ -64,9 +84,9 @@ class AvoidancePlanner:
 
     def reference(self, t: float) -> RefPoint:
         ref = self.trajectory(t - self.t0)
-        if self.stopped or not self.sweep[0]:
+        if self.stopped or self.mode == "sweep" or not self.sweep[0]:
             return ref
-        offset, rate = weave(t, *self.sweep)
+        offset, rate = weave(t - self._weave_t0, *self.sweep)
         return RefPoint(ref.x_m, ref.y_m, ref.heading_rad + offset, ref.vx_m_s, ref.vy_m_s, ref.wz_rad_s + rate)
 
     @property
@@ -74,13 +94,29 @@ class AvoidancePlanner:
         return self.t0 + self.trajectory.duration_s
 
     # ---- one sample ----------------------------------------------------------------------
+    def sweeping(self, t: float) -> bool:
+        """Whether the robot is turning in place to look all round (at the start, after a stop)."""
+        return isinstance(self.trajectory, StationarySweep) and t < self.t0 + self.trajectory.duration_s
+
     def update(self, t: float, pose, sonar_sensor: int | None, sonar_cm: int | None, new_reading: bool) -> None:
-        if self.stopped:
+        if self.mode == "sweep" and not self.sweeping(t):
+            self._set_reference(self._after_sweep, t, PathIndex(self.track.points))
+            self._weave_t0, self.mode, self._motion_at_rest = t, "track", None
+            self.events.append(AvoidanceEvent(t, "swept", dict(obstacles=len(self.obstacles))))
+        if self.stopped and not self.sweeping(t):
             return
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             self.mode = "track"
             self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))
+            # An obstacle already known may lie ahead on the track now: it need not wait for an echo.
+            blocking = self._blocking(pose, self.current.progress(pose))
+            if blocking is not None:
+                ref = self.reference(t)
+                self._plan_detour(t, pose, blocking, math.atan2(ref.vy_m_s, ref.vx_m_s))
+                return
         if not new_reading or sonar_sensor is None:
+            return
+        if self.mode == "detour" and self._next_obstacle(t, pose):
             return
         distance = None if sonar_cm is None else sonar_cm / 100.0
         self.latest[sonar_sensor] = distance
@@ -88,6 +124,8 @@ class AvoidancePlanner:
             return
         ref = self.reference(t)
         motion = math.atan2(ref.vy_m_s, ref.vx_m_s) if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02 else None
+        if motion is None:
+            motion = self._motion_at_rest  # sweeping at rest: the way it is about to go, or was going
         if motion is None:
             return
         bearing = wrap_angle(pose[2] + self.sensors[sonar_sensor] - motion)
@@ -108,15 +146,19 @@ class AvoidancePlanner:
             obstacle = Obstacle(assumed_radius_m=self.assumed_r)
             self.obstacles.append(obstacle)
         obstacle.add(point, origin)
+        if self.mode in ("sweep", "stopped"):
+            return  # looking only: what it finds is acted on when the robot moves on
         forward = abs(bearing) <= FORWARD_HALF_ANGLE_RAD
         if self.mode == "detour":
             if forward and distance < self.stop_distance:
                 self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, at ({point[0]:.2f}, {point[1]:.2f})")
             elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
                 self._plan_detour(t, pose, obstacle, motion, keep_side=True)
-            elif abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount:
+            elif (abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount
+                  and s_hit < self._detour_end_s):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
-                # stop while there is room, rather than wait for it to come dead ahead.
+                # stop while there is room, rather than wait for it to come dead ahead. What lies
+                # on the track beyond the detour's end is for the next detour, after the rejoin.
                 self._stop(t, pose, f"detour blocked: echo {lateral:+.2f} m beside it, "
                                     f"{s_hit - s_robot:.2f} m along, at ({point[0]:.2f}, {point[1]:.2f})")
             return
@@ -127,28 +169,77 @@ class AvoidancePlanner:
         if blocking is not None:
             self._plan_detour(t, pose, blocking, motion)
 
+    def _next_obstacle(self, t: float, pose) -> bool:
+        """On a detour, at each reading: a known obstacle other than the one being passed that
+        reaches into the detour's corridor is dealt with now, whether or not it echoes again.
+        On the same side it joins the detour under way; on the other side, when the rejoin would
+        leave too little room before it, a detour of its own starts from here. True if re-planned."""
+        s_robot = self.current.progress(pose)
+        for o in self.obstacles:
+            if any(o is p for p in self._planned_for) or not self._reaches(o, s_robot):
+                continue
+            ref = self.reference(t)
+            motion = math.atan2(ref.vy_m_s, ref.vx_m_s)
+            self._heading = pose[2]
+            if self._choose_side(o, motion) == self._side:
+                self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
+                return True
+            # The other side: a slalom, once the robot is abeam the obstacle it is passing.
+            passing = self._avoiding
+            s_here = self.track.locate((pose[0], pose[1]), window=60)[0]
+            if len(o.points) < 2 or (passing is not None
+                                     and s_here < self.track.locate((passing.x_m, passing.y_m))[0]):
+                continue
+            s_near = self.track.locate((o.x_m, o.y_m))[0] - o.radius_m
+            if s_near - self._offsets[-1][0] < self.r_robot + self.stop_distance:
+                self._plan_detour(t, pose, o, motion)
+                return True
+        return False
+
+    def _reaches(self, o: Obstacle, s_robot: float) -> bool:
+        """Whether the obstacle's disc reaches into the corridor of the path followed now, ahead."""
+        s_o, lat = self.current.locate((o.x_m, o.y_m))
+        ahead = s_o - o.radius_m - s_robot
+        return (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
+                and self._points_reach(o))
+
+    def _points_reach(self, o: Obstacle) -> bool:
+        """Whether an echo of the obstacle may lie in the corridor the robot's disc sweeps along the
+        path followed now, given where across its cone it came from. The disc fitted to a wall's
+        echoes reaches far beyond the wall; its points tell a wall beside the path from an
+        obstacle on it."""
+        corridor = self.r_robot + self.margin / 2
+        for (px, py), (fx, fy) in zip(o.points, o.origins):
+            if abs(self.current.locate((px, py), window=80)[1]) - math.hypot(px - fx, py - fy) * CONE_HALF_TAN < corridor:
+                return True
+        return False
+
     def _blocking(self, pose, s_robot: float):
-        """The nearest known obstacle whose disc reaches into the robot's corridor within the
-        safety distance ahead, or None."""
+        """The nearest known obstacle whose disc, and one of its echoes, reach into the robot's
+        corridor within the safety distance ahead, or None."""
         best = None
         for o in self.obstacles:
             s_o, lat = self.current.locate((o.x_m, o.y_m))
             ahead = s_o - o.radius_m - s_robot
-            if abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount:
+            if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
+                    and self._points_reach(o)):
                 if best is None or ahead < best[0]:
                     best = (ahead, o)
         return None if best is None else best[1]
 
     # ---- detours and stops ---------------------------------------------------------------
     def _choose_side(self, obstacle: Obstacle, motion: float) -> int:
-        """+1 to pass on the left of the direction of motion, -1 on the right."""
+        """+1 to pass on the left of the direction of motion, -1 on the right: away from the
+        obstacle's offset, or for one on the line the paper's sensor pairs."""
         _, lateral = self.track.locate((obstacle.x_m, obstacle.y_m))
-        if abs(lateral) > 0.03:
-            return -1 if lateral > 0 else 1
-        left = self.latest.get(self._sensor_towards(motion + math.radians(60)))
-        right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
-        far = 10.0
-        return 1 if (left if left is not None else far) >= (right if right is not None else far) else -1
+        if abs(lateral) > max(0.03, obstacle.uncertainty_m / 2):
+            side = -1 if lateral > 0 else 1
+        else:
+            left = self.latest.get(self._sensor_towards(motion + math.radians(60)))
+            right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
+            far = 10.0
+            side = 1 if (left if left is not None else far) >= (right if right is not None else far) else -1
+        return side
 
     def _sensor_towards(self, world_angle: float) -> int:
         heading = self._heading
@@ -158,7 +249,10 @@ class AvoidancePlanner:
         _, lat_obs = self.track.locate((obstacle.x_m, obstacle.y_m))
         return side * lat_obs + obstacle.radius_m + self.r_robot + self.margin + min(obstacle.uncertainty_m, 0.15)
 
-    def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False) -> None:
+    def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False,
+                     merge: bool = False) -> None:
+        """A detour around `obstacle` from where the robot is. keep_side: a widening (or, with
+        merge, the next obstacle on the same side: the detour under way is kept where it is wider)."""
         self._heading = pose[2]
         side = self._side if keep_side else self._choose_side(obstacle, motion)
         track = self.track
@@ -171,7 +265,29 @@ class AvoidancePlanner:
             self._stop(t, pose, "no room to detour before the end of the track")
             return
         need = self._need(obstacle, side)
+        if need < WIDEN_M:
+            return  # it clears the corridor after all (a wall beside the path)
         offsets = detour_offsets(s_start, s_end, s_obs, need)
+        s_bump = s_obs - obstacle.radius_m - self.safety - self.mount
+        if keep_side and s_bump < s_start:
+            # Widening close to the obstacle: the bump keeps the span it would have had from a
+            # safety distance out (squeezed into what is left, it would dip before the obstacle);
+            # the path takes its part from where the robot is.
+            offsets = [(si, ni) for si, ni in detour_offsets(s_bump, s_end, s_obs, need) if si >= s_start]
+            offsets = [(s_start, float(np.interp(s_start, *zip(*detour_offsets(s_bump, s_end, s_obs, need)))))] + offsets
+        if merge:
+            s_end = max(s_end, self._offsets[-1][0])
+            grid = np.linspace(s_start, s_end, max(8, int((s_end - s_start) / STEP_M) + 1))
+            mine, before = np.array(offsets).T, np.array(self._offsets).T
+            n = np.maximum(np.interp(grid, *mine, left=0.0, right=0.0), np.interp(grid, *before, left=0.0, right=0.0))
+            offsets = list(zip(grid.tolist(), n.tolist()))
+        if not keep_side:
+            # From wherever the robot is beside the track (on the other side, after a detour of its
+            # own), blended into the bump over the first 30 cm.
+            n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
+            if abs(n_here) > 0.01:
+                blend = min(0.3, (s_end - s_start) / 2)
+                offsets = [(si, ni + (n_here - ni) * _fade((si - s_start) / blend)) for si, ni in offsets]
         if keep_side:
             # Widening under way: start from where the robot is beside the track and blend into
             # the wider bump over the next 30 cm.
@@ -179,6 +295,7 @@ class AvoidancePlanner:
             blend = 0.3
             offsets = [(si, max(ni, n_now * max(0.0, 1.0 - (si - s_start) / blend) ** 2 * (3 - 2 * max(0.0, 1.0 - (si - s_start) / blend))
                                 if si - s_start < blend else ni)) for si, ni in offsets]
+        self._offsets = offsets
         points = [track.point_at(si, side * ni) for si, ni in offsets]
         # The rest of the track keeps its own points (a straight track needs few).
         rest = [track.point_at(s_end, 0.0)] + [p for p, si in zip(track.points, track.s) if si > s_end + STEP_M]
@@ -190,7 +307,9 @@ class AvoidancePlanner:
         self._detour_end_s = index.locate(track.point_at(s_end, 0.0))[0]
         self.mode = "detour"
         self._avoiding, self._side, self._planned_need = obstacle, side, need
-        self.events.append(AvoidanceEvent(t, "widen" if keep_side else "detour", dict(
+        if not any(obstacle is p for p in self._planned_for):
+            self._planned_for.append(obstacle)
+        self.events.append(AvoidanceEvent(t, "chain" if merge else "widen" if keep_side else "detour", dict(
             obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
             side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
             along_axis_m=round((s_end - s_start) / 2, 3))))
@@ -200,7 +319,7 @@ class AvoidancePlanner:
         obstacles seen so far are left to the route, which was planned around them."""
         self.track = PathIndex(list(path_xy))
         self._set_reference(from_path("track", self.track.points, self.cruise, self.accel), t, PathIndex(self.track.points))
-        self.mode, self.stopped, self.obstacles, self._avoiding = "track", None, [], None
+        self.mode, self.stopped, self.obstacles, self._avoiding, self._planned_for = "track", None, [], None, []
         self.events.append(AvoidanceEvent(t, "retrack", dict(why=why, x_m=pose[0], y_m=pose[1],
                                                              length_m=round(self.track.length_m, 3))))
 
@@ -211,7 +330,13 @@ class AvoidancePlanner:
 
     def _stop(self, t: float, pose, reason: str) -> None:
         here = (pose[0], pose[1])
-        self._set_reference(_Hold(here, pose[2]), t, PathIndex([here, (here[0] + 1e-3, here[1])]))
+        ref = self.reference(t)
+        if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02:
+            self._motion_at_rest = math.atan2(ref.vy_m_s, ref.vx_m_s)
+        # A round robot turning in place sweeps no new ground: looking all round is safe here.
+        hold = (StationarySweep(here, pose[2], *self._stationary, settle_s=SETTLE_BEFORE_SWEEP_S) if self.sweep_after_stop
+                else _Hold(here, pose[2]))
+        self._set_reference(hold, t, PathIndex([here, (here[0] + 1e-3, here[1])]))
         self.stopped = reason
         self.mode = "stopped"
         self.events.append(AvoidanceEvent(t, "stop", dict(reason=reason, x_m=pose[0], y_m=pose[1])))
@@ -237,6 +362,12 @@ def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, st
     abeam = float(np.interp(s_obs, s_grid, smoothed))
     smoothed *= need_m / max(abeam, 1e-6)
     return list(zip(s_grid.tolist(), smoothed.tolist()))
+
+
+def _fade(u: float) -> float:
+    """1 at u = 0 down to 0 at u >= 1, smoothly (a smoothstep)."""
+    u = min(1.0, max(0.0, u))
+    return 1.0 - u * u * (3 - 2 * u)
 
 
 class _Hold:

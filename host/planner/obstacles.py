@@ -42,6 +42,11 @@ class Obstacle:
         self.radius_m = self.assumed_radius_m
         self.uncertainty_m = float("inf")
 
+    @property
+    def origins(self) -> list:
+        """Where the sensor was for each point, in order."""
+        return self._froms
+
     def near(self, point, within_m: float) -> bool:
         return math.hypot(point[0] - self.x_m, point[1] - self.y_m) <= self.radius_m + within_m
 

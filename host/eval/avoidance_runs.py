@@ -1,0 +1,64 @@
+"""Avoidance runs on the emulator for tests and benchmarks: seeded random worlds, and one run's outcome."""
+from __future__ import annotations
+
+import bisect
+import math
+import pathlib
+import random
+import urllib.parse
+
+TRACK_LENGTH_M = 4.0
+CRUISE_M_S = 0.5  # issue 5's cruise speed
+
+
+def random_world(directory: pathlib.Path, seed: int) -> pathlib.Path:
+    """1-3 circles of radius 0.10-0.20 m within 0.25 m of the line 0 -> 4 m, 1.1-1.8 m apart."""
+    rng = random.Random(seed)
+    lines = [f'name = "random{seed}"', 'description = "seeded random obstacles near the line"', "[start]",
+             "x_m = 0.0", "y_m = 0.0", "heading_deg = 0.0"]
+    x = rng.uniform(1.1, 1.6)
+    while x < 3.6:
+        lines += ["[[circle]]", f"x_m = {x:.2f}", f"y_m = {rng.uniform(-0.25, 0.25):.2f}",
+                  f"radius_m = {rng.uniform(0.10, 0.20):.2f}"]
+        x += rng.uniform(1.1, 1.8)
+    path = directory / f"random{seed}.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc") -> dict:
+    """FAPC with avoidance along the x axis from where the world starts the robot; the outcome.
+
+    arrived: the run followed its track to the end without a stop (under wheel slip odometry
+    drifts, so where the robot truly ends is reported apart, as end_error_cm).
+    """
+    from host.control.session import ControlSession
+    from host.eval.cases import DISTURBANCES, make_controller
+    from host.link import Link
+    from host.planner import trajectory as tr
+    from host.planner.avoidance import AvoidancePlanner
+
+    options = {"seed": seed, **(DISTURBANCES["combined-40%"].options if disturbed else {})}
+    link = Link.open(f"emu://{world}?{urllib.parse.urlencode(options)}")
+    link.connect()
+    try:
+        emu = link.port.emulator
+        accel = robot.limits.max_accel_m_s2
+        session = ControlSession(link, robot, make_controller(controller, robot, cfg),
+                                 tr.line(TRACK_LENGTH_M, CRUISE_M_S, accel, step_m=0.1), cfg, origin=emu.plant.pose,
+                                 emulator=emu,
+                                 planner_factory=lambda p: AvoidancePlanner(robot, cfg, p, CRUISE_M_S, accel))
+        record = session.run()
+    finally:
+        link.close()
+    planner, rows = session.planner, record.rows
+    end = rows[-1]
+    goal = session.path[-1]
+    times = [r["t_s"] for r in rows]
+    rejoins = [abs(rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)]["true_y_m"] - goal[1]) * 100
+               for e in planner.events if e.kind == "rejoined"]
+    return dict(collisions=emu.collisions, clearance_cm=100 * min(r["clearance_m"] for r in rows),
+                arrived=record.stopped_by == "done" and not planner.stopped, stopped=planner.stopped,
+                end_error_cm=100 * math.dist((end["true_x_m"], end["true_y_m"]), goal), rejoin_cm=rejoins,
+                detours=sum(e.kind in ("detour", "chain") for e in planner.events), planner_max_us=max(record.planner_us),
+                events=[e.kind for e in planner.events], record=record)
