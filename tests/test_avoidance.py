@@ -11,7 +11,8 @@ from host.eval.avoidance_runs import avoidance_run, random_world
 from host.eval.cases import make_controller
 from host.link import Link
 from host.planner import trajectory as tr
-from host.planner.avoidance import AvoidancePlanner, detour_offsets
+from host.planner.avoidance import AvoidancePlanner
+from host.planner.detour import detour_offsets
 from host.robot import load_robot
 
 sim_device.register()

@@ -148,7 +148,7 @@ class CloudRoute:
         if len(self._accounted):
             circles = np.column_stack([self._accounted, np.full(len(self._accounted), REPORT_RADIUS_M)])
             obstacles = obstacles.with_circles(circles)
-        points = np.array(self.planner.current.points)
+        points = np.array(self.planner.planned_path)
         clearance = obstacles.clearance(points)
         worst = int(np.argmin(clearance))
         if clearance[worst] < self.pass_m:

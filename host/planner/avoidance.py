@@ -15,14 +15,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from host.control.base import RefPoint, wrap_angle
-from host.planner.obstacles import CONE_HALF_TAN, Obstacle, echo_point
+from host.planner.corridor import CorridorQueries
+from host.planner.detour import STEP_M, Hold, detour_lateral
+from host.planner.obstacles import Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
 from host.planner.sweep import StationarySweep, weave
 from host.planner.trajectory import from_path
 
 FORWARD_HALF_ANGLE_RAD = math.radians(35)  # a sensor "looks along the motion" within this
 SIDE_HALF_ANGLE_RAD = math.radians(75)  # and diagonally ahead within this
-STEP_M = 0.03
 SETTLE_BEFORE_SWEEP_S = 0.5  # after a stop, stand still this long before turning to look round
 WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
 
@@ -34,7 +35,7 @@ class AvoidanceEvent:
     detail: dict = field(default_factory=dict)
 
 
-class AvoidancePlanner:
+class AvoidancePlanner(CorridorQueries):
     def __init__(self, robot, cfg, path_xy, cruise_m_s: float, accel_m_s2: float):
         self.robot, self.cruise, self.accel = robot, cruise_m_s, accel_m_s2
         self.safety = cfg["avoidance.safety_distance_m"]
@@ -77,6 +78,8 @@ class AvoidancePlanner:
         self._planned_need = 0.0
         self._planned_for: list[Obstacle] = []   # every obstacle a detour was planned around
         self._offsets: list[tuple[float, float]] = []   # the detour in the track's frame: (s, offset towards _side)
+        self._pending = None                             # a detour planned, its speed profile not yet made
+        self.planned_path: list[tuple[float, float]] = []  # the latest detour's points
 
     # ---- the reference the controller follows -------------------------------------------
     def _set_reference(self, trajectory, t0: float, index: PathIndex) -> None:
@@ -99,6 +102,8 @@ class AvoidancePlanner:
         return isinstance(self.trajectory, StationarySweep) and t < self.t0 + self.trajectory.duration_s
 
     def update(self, t: float, pose, sonar_sensor: int | None, sonar_cm: int | None, new_reading: bool) -> None:
+        if self._pending is not None:
+            self._finish_plan(t)
         if self.mode == "sweep" and not self.sweeping(t):
             self._set_reference(self._after_sweep, t, PathIndex(self.track.points))
             self._weave_t0, self.mode, self._motion_at_rest = t, "track", None
@@ -196,59 +201,6 @@ class AvoidancePlanner:
                 return True
         return False
 
-    def _reaches(self, o: Obstacle, s_robot: float) -> bool:
-        """Whether the obstacle's disc reaches into the corridor of the path followed now, ahead."""
-        s_o, lat = self.current.locate((o.x_m, o.y_m))
-        ahead = s_o - o.radius_m - s_robot
-        return (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
-                and self._points_reach(o))
-
-    def _points_reach(self, o: Obstacle) -> bool:
-        """Whether an echo of the obstacle may lie in the corridor the robot's disc sweeps along the
-        path followed now, given where across its cone it came from. The disc fitted to a wall's
-        echoes reaches far beyond the wall; its points tell a wall beside the path from an
-        obstacle on it."""
-        corridor = self.r_robot + self.margin / 2
-        for (px, py), (fx, fy) in zip(o.points, o.origins):
-            if abs(self.current.locate((px, py), window=80)[1]) - math.hypot(px - fx, py - fy) * CONE_HALF_TAN < corridor:
-                return True
-        return False
-
-    def _blocking(self, pose, s_robot: float):
-        """The nearest known obstacle whose disc, and one of its echoes, reach into the robot's
-        corridor within the safety distance ahead, or None."""
-        best = None
-        for o in self.obstacles:
-            s_o, lat = self.current.locate((o.x_m, o.y_m))
-            ahead = s_o - o.radius_m - s_robot
-            if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
-                    and self._points_reach(o)):
-                if best is None or ahead < best[0]:
-                    best = (ahead, o)
-        return None if best is None else best[1]
-
-    # ---- detours and stops ---------------------------------------------------------------
-    def _choose_side(self, obstacle: Obstacle, motion: float) -> int:
-        """+1 to pass on the left of the direction of motion, -1 on the right: away from the
-        obstacle's offset, or for one on the line the paper's sensor pairs."""
-        _, lateral = self.track.locate((obstacle.x_m, obstacle.y_m))
-        if abs(lateral) > max(0.03, obstacle.uncertainty_m / 2):
-            side = -1 if lateral > 0 else 1
-        else:
-            left = self.latest.get(self._sensor_towards(motion + math.radians(60)))
-            right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
-            far = 10.0
-            side = 1 if (left if left is not None else far) >= (right if right is not None else far) else -1
-        return side
-
-    def _sensor_towards(self, world_angle: float) -> int:
-        heading = self._heading
-        return min(range(len(self.sensors)), key=lambda i: abs(wrap_angle(heading + self.sensors[i] - world_angle)))
-
-    def _need(self, obstacle: Obstacle, side: int) -> float:
-        _, lat_obs = self.track.locate((obstacle.x_m, obstacle.y_m))
-        return side * lat_obs + obstacle.radius_m + self.r_robot + self.margin + min(obstacle.uncertainty_m, 0.15)
-
     def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False,
                      merge: bool = False) -> None:
         """A detour around `obstacle` from where the robot is. keep_side: a widening (or, with
@@ -267,44 +219,23 @@ class AvoidancePlanner:
         need = self._need(obstacle, side)
         if need < WIDEN_M:
             return  # it clears the corridor after all (a wall beside the path)
-        offsets = detour_offsets(s_start, s_end, s_obs, need)
-        s_bump = s_obs - obstacle.radius_m - self.safety - self.mount
-        if keep_side and s_bump < s_start:
-            # Widening close to the obstacle: the bump keeps the span it would have had from a
-            # safety distance out (squeezed into what is left, it would dip before the obstacle);
-            # the path takes its part from where the robot is.
-            offsets = [(si, ni) for si, ni in detour_offsets(s_bump, s_end, s_obs, need) if si >= s_start]
-            offsets = [(s_start, float(np.interp(s_start, *zip(*detour_offsets(s_bump, s_end, s_obs, need)))))] + offsets
-        if merge:
-            s_end = max(s_end, self._offsets[-1][0])
-            grid = np.linspace(s_start, s_end, max(8, int((s_end - s_start) / STEP_M) + 1))
-            mine, before = np.array(offsets).T, np.array(self._offsets).T
-            n = np.maximum(np.interp(grid, *mine, left=0.0, right=0.0), np.interp(grid, *before, left=0.0, right=0.0))
-            offsets = list(zip(grid.tolist(), n.tolist()))
-        if not keep_side:
-            # From wherever the robot is beside the track (on the other side, after a detour of its
-            # own), blended into the bump over the first 30 cm.
-            n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
-            if abs(n_here) > 0.01:
-                blend = min(0.3, (s_end - s_start) / 2)
-                offsets = [(si, ni + (n_here - ni) * _fade((si - s_start) / blend)) for si, ni in offsets]
-        if keep_side:
-            # Widening under way: start from where the robot is beside the track and blend into
-            # the wider bump over the next 30 cm.
-            n_now = max(0.0, side * track.locate((pose[0], pose[1]), window=60)[1])
-            blend = 0.3
-            offsets = [(si, max(ni, n_now * max(0.0, 1.0 - (si - s_start) / blend) ** 2 * (3 - 2 * max(0.0, 1.0 - (si - s_start) / blend))
-                                if si - s_start < blend else ni)) for si, ni in offsets]
+        if keep_side and obstacle is self._avoiding:
+            # An estimate that grew once tends to grow again as the robot closes in: widen by
+            # as much again, so the robot is not always one re-plan behind.
+            need += need - self._planned_need
+        n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
+        offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
+                                 n_here, widening=keep_side, previous=self._offsets if merge else None)
+        s_end = offsets[-1][0]
         self._offsets = offsets
-        points = [track.point_at(si, side * ni) for si, ni in offsets]
+        grid, lateral = np.array(offsets).T
+        points = track.points_at(grid, side * lateral)
         # The rest of the track keeps its own points (a straight track needs few).
         rest = [track.point_at(s_end, 0.0)] + [p for p, si in zip(track.points, track.s) if si > s_end + STEP_M]
         detour = points + rest[1:]
-        speed = math.hypot(self.reference(t).vx_m_s, self.reference(t).vy_m_s)
-        trajectory = from_path("detour", detour, self.cruise, self.accel, start_speed_m_s=speed)
-        index = PathIndex(detour)
-        self._set_reference(trajectory, t, index)
-        self._detour_end_s = index.locate(track.point_at(s_end, 0.0))[0]
+        # Its speed profile is made in the next cycle (_finish_plan): the two halves of the work
+        # each fit well inside a cycle's budget; the robot keeps its reference 15 ms longer.
+        self._pending, self.planned_path = (detour, len(points)), detour
         self.mode = "detour"
         self._avoiding, self._side, self._planned_need = obstacle, side, need
         if not any(obstacle is p for p in self._planned_for):
@@ -314,10 +245,21 @@ class AvoidancePlanner:
             side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
             along_axis_m=round((s_end - s_start) / 2, 3))))
 
+    def _finish_plan(self, t: float) -> None:
+        detour, n_points = self._pending
+        self._pending = None
+        ref = self.reference(t)
+        trajectory = from_path("detour", detour, self.cruise, self.accel,
+                               start_speed_m_s=math.hypot(ref.vx_m_s, ref.vy_m_s))
+        index = PathIndex(detour)
+        self._set_reference(trajectory, t, index)
+        self._detour_end_s = index.s[n_points - 1]  # where the detour's last point meets the track
+
     def retrack(self, t: float, pose, path_xy, why: str) -> None:
         """A new track from where the robot stands (a repaired route): the stop is lifted and the
         obstacles seen so far are left to the route, which was planned around them."""
         self.track = PathIndex(list(path_xy))
+        self._pending = None
         self._set_reference(from_path("track", self.track.points, self.cruise, self.accel), t, PathIndex(self.track.points))
         self.mode, self.stopped, self.obstacles, self._avoiding, self._planned_for = "track", None, [], None, []
         self.events.append(AvoidanceEvent(t, "retrack", dict(why=why, x_m=pose[0], y_m=pose[1],
@@ -329,54 +271,17 @@ class AvoidancePlanner:
             self._stop(t, pose, reason)
 
     def _stop(self, t: float, pose, reason: str) -> None:
+        self._pending = None
         here = (pose[0], pose[1])
         ref = self.reference(t)
         if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02:
             self._motion_at_rest = math.atan2(ref.vy_m_s, ref.vx_m_s)
         # A round robot turning in place sweeps no new ground: looking all round is safe here.
         hold = (StationarySweep(here, pose[2], *self._stationary, settle_s=SETTLE_BEFORE_SWEEP_S) if self.sweep_after_stop
-                else _Hold(here, pose[2]))
+                else Hold(here, pose[2]))
         self._set_reference(hold, t, PathIndex([here, (here[0] + 1e-3, here[1])]))
         self.stopped = reason
         self.mode = "stopped"
         self.events.append(AvoidanceEvent(t, "stop", dict(reason=reason, x_m=pose[0], y_m=pose[1])))
 
     _heading = 0.0
-
-
-def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: float = STEP_M):
-    """(s, n) of the detour in the track's frame: the half-ellipse over [s_start, s_end], smoothed
-    into a bump that leaves and rejoins the track tangentially (a half-ellipse's vertical ends
-    would ask for an instant change of velocity: the wheels saturate and slip), then stretched
-    sideways until its offset abeam the obstacle is `need_m` again."""
-    n_pts = max(8, int((s_end - s_start) / step_m) + 1)
-    sc, a = (s_start + s_end) / 2, (s_end - s_start) / 2
-    s_grid = np.linspace(s_start, s_end, n_pts)
-    n = np.sqrt(np.clip(1.0 - ((s_grid - sc) / a) ** 2, 0.0, 1.0))
-    # Gaussian smoothing over a quarter of the detour's length, ends pinned to the track.
-    sigma = max(2.0, n_pts / 8)
-    k = np.exp(-0.5 * (np.arange(-3 * int(sigma), 3 * int(sigma) + 1) / sigma) ** 2)
-    padded = np.concatenate([np.zeros(len(k) // 2), n, np.zeros(len(k) // 2)])
-    smoothed = np.convolve(padded, k / k.sum(), mode="valid")
-    smoothed -= np.linspace(smoothed[0], smoothed[-1], n_pts)
-    abeam = float(np.interp(s_obs, s_grid, smoothed))
-    smoothed *= need_m / max(abeam, 1e-6)
-    return list(zip(s_grid.tolist(), smoothed.tolist()))
-
-
-def _fade(u: float) -> float:
-    """1 at u = 0 down to 0 at u >= 1, smoothly (a smoothstep)."""
-    u = min(1.0, max(0.0, u))
-    return 1.0 - u * u * (3 - 2 * u)
-
-
-class _Hold:
-    """A reference that stands still: the safe stop."""
-    duration_s = 0.0
-    name = "stop"
-
-    def __init__(self, xy, heading):
-        self.xy, self.heading = xy, heading
-
-    def __call__(self, t):
-        return RefPoint(self.xy[0], self.xy[1], self.heading, 0.0, 0.0, 0.0)

@@ -4,6 +4,8 @@ from __future__ import annotations
 import bisect
 import math
 
+import numpy as np
+
 
 class PathIndex:
     def __init__(self, points):
@@ -11,6 +13,11 @@ class PathIndex:
         self.s = [0.0]
         for a, b in zip(self.points, self.points[1:]):
             self.s.append(self.s[-1] + math.dist(a, b))
+        xy = np.array(self.points, dtype=float).reshape(-1, 2)
+        self._start, self._delta = xy[:-1], np.diff(xy, axis=0)
+        self._seg2 = np.einsum("ij,ij->i", self._delta, self._delta)
+        self._seg = np.sqrt(self._seg2)
+        self._s0 = np.array(self.s[:-1])
         self._hint = 0
 
     @property
@@ -18,24 +25,30 @@ class PathIndex:
         return self.s[-1]
 
     def locate(self, p, window: int | None = None):
-        """(arc length of the nearest point, signed lateral offset, left positive)."""
-        best = (float("inf"), 0.0, 0.0)
+        """(arc length of the nearest point, signed lateral offset, left positive).
+
+        Vectorised over the segments (numpy): the planner asks this for every echo, on paths of
+        a few hundred points.
+        """
         n = len(self.points) - 1
+        if n < 1:
+            return 0.0, 0.0
         lo, hi = (0, n) if window is None else (max(0, self._hint - window), min(n, self._hint + window))
-        for i in range(lo, hi):
-            (x0, y0), (x1, y1) = self.points[i], self.points[i + 1]
-            dx, dy = x1 - x0, y1 - y0
-            seg2 = dx * dx + dy * dy
-            f = 0.0 if seg2 == 0 else max(0.0, min(1.0, ((p[0] - x0) * dx + (p[1] - y0) * dy) / seg2))
-            cx, cy = x0 + f * dx, y0 + f * dy
-            d = math.hypot(p[0] - cx, p[1] - cy)
-            if d < best[0]:
-                seg = math.sqrt(seg2) or 1.0
-                side = (dx * (p[1] - y0) - dy * (p[0] - x0)) / seg
-                best = (d, self.s[i] + f * seg, math.copysign(d, side) if side else 0.0)
-                if window is not None:
-                    self._hint = i
-        return best[1], best[2]
+        if hi <= lo:
+            lo, hi = max(0, min(lo, n - 1)), max(1, min(hi + 1, n))
+        start, delta, seg2 = self._start[lo:hi], self._delta[lo:hi], self._seg2[lo:hi]
+        w = np.asarray(p, dtype=float)[:2] - start
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f = np.where(seg2 > 0, np.clip(np.einsum("ij,ij->i", w, delta) / seg2, 0.0, 1.0), 0.0)
+        gap = w - f[:, None] * delta
+        d = np.hypot(gap[:, 0], gap[:, 1])
+        k = int(np.argmin(d))
+        i = lo + k
+        if window is not None:
+            self._hint = i
+        seg = self._seg[i] or 1.0
+        side = (delta[k, 0] * w[k, 1] - delta[k, 1] * w[k, 0]) / seg
+        return float(self._s0[i] + f[k] * seg), (math.copysign(float(d[k]), side) if side else 0.0)
 
     def progress(self, p) -> float:
         """Arc length of the robot's position, searched near the last answer (cheap each cycle)."""
@@ -50,6 +63,18 @@ class PathIndex:
         f = (s - self.s[i]) / seg
         ux, uy = (x1 - x0) / seg, (y1 - y0) / seg
         return (x0 + f * (x1 - x0) - n * uy, y0 + f * (y1 - y0) + n * ux)
+
+    def points_at(self, s, n) -> list[tuple[float, float]]:
+        """point_at for arrays of s and n at once."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length_m)
+        n = np.asarray(n, dtype=float)
+        i = np.clip(np.searchsorted(self._s0, s, side="right") - 1, 0, len(self._s0) - 1)
+        seg = np.where(self._seg[i] > 0, self._seg[i], 1.0)
+        f = (s - self._s0[i]) / seg
+        u = self._delta[i] / seg[:, None]
+        x = self._start[i, 0] + f * self._delta[i, 0] - n * u[:, 1]
+        y = self._start[i, 1] + f * self._delta[i, 1] + n * u[:, 0]
+        return list(zip(x.tolist(), y.tolist()))
 
     def samples_after(self, s0: float, step_m: float):
         out, s = [], s0

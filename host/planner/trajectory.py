@@ -11,6 +11,8 @@ import bisect
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from host.control.base import RefPoint
 
 
@@ -70,15 +72,21 @@ def from_path(name: str, xy, max_speed_m_s: float, max_accel_m_s2: float, headin
         raise TrajectoryError(f"trajectory {name}: needs at least two distinct points")
     if not (max_speed_m_s > 0 and max_accel_m_s2 > 0):
         raise TrajectoryError(f"trajectory {name}: speed and acceleration limits must be positive")
-    s = [0.0]
-    for a, b in zip(clean, clean[1:]):
-        s.append(s[-1] + math.dist(a, b))
+    xy_arr = np.array(clean)
+    hop = np.hypot(*np.diff(xy_arr, axis=0).T)
+    s = [0.0] + np.cumsum(hop).tolist()
     n = len(clean)
-    vmax = [max_speed_m_s] * n
-    for i in range(1, n - 1):
-        k = _curvature(clean[i - 1], clean[i], clean[i + 1])
-        if k > 1e-9:
-            vmax[i] = min(vmax[i], math.sqrt(max_accel_m_s2 / k))
+    # The centripetal limit from the Menger curvature of each point's neighbours (vectorised: a
+    # detour is planned within one control cycle).
+    a, b, c = xy_arr[:-2], xy_arr[1:-1], xy_arr[2:]
+    area2 = np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    d = hop[:-1] * hop[1:] * np.hypot(*(c - a).T)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(d > 0, 2.0 * area2 / d, 0.0)
+        bend = np.where(k > 1e-9, np.sqrt(max_accel_m_s2 / np.maximum(k, 1e-300)), max_speed_m_s)
+    vmax = [max_speed_m_s] + np.minimum(bend, max_speed_m_s).tolist() + [max_speed_m_s]
+    if n == 2:
+        vmax = [max_speed_m_s, max_speed_m_s]
     vmax[0] = min(vmax[0], max(0.0, start_speed_m_s))
     if stop_at_end:
         vmax[-1] = 0.0
@@ -92,13 +100,6 @@ def from_path(name: str, xy, max_speed_m_s: float, max_accel_m_s2: float, headin
         mean = 0.5 * (v[i] + v[i - 1])
         t.append(t[-1] + ((s[i] - s[i - 1]) / mean if mean > 1e-9 else 0.0))
     return Trajectory(name, s, clean, t, v, heading_rad, t[-1])
-
-
-def _curvature(a, b, c) -> float:
-    """Menger curvature of three points: 4 area / (|ab| |bc| |ca|)."""
-    area2 = abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
-    d = math.dist(a, b) * math.dist(b, c) * math.dist(c, a)
-    return 2.0 * area2 / d if d > 0 else 0.0
 
 
 def line(length_m=2.0, speed_m_s=0.3, accel_m_s2=0.5, start=(0.0, 0.0), heading_rad=0.0, step_m=0.02):

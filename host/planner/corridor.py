@@ -1,0 +1,65 @@
+"""What the avoidance planner asks of its obstacles: do they reach the robot's corridor, which side, how far out."""
+from __future__ import annotations
+
+import math
+
+from host.control.base import wrap_angle
+from host.planner.obstacles import CONE_HALF_TAN, Obstacle
+
+
+class CorridorQueries:
+    """Mixed into AvoidancePlanner: reads its track, current path, obstacles, latest readings
+    and the robot's radius, margin, safety distance and sonar mount."""
+
+    def _reaches(self, o: Obstacle, s_robot: float) -> bool:
+        """Whether the obstacle's disc reaches into the corridor of the path followed now, ahead."""
+        s_o, lat = self.current.locate((o.x_m, o.y_m))
+        ahead = s_o - o.radius_m - s_robot
+        return (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
+                and self._points_reach(o))
+
+    def _points_reach(self, o: Obstacle) -> bool:
+        """Whether an echo of the obstacle may lie in the corridor the robot's disc sweeps along the
+        path followed now, given where across its cone it came from. The disc fitted to a wall's
+        echoes reaches far beyond the wall; its points tell a wall beside the path from an
+        obstacle on it."""
+        corridor = self.r_robot + self.margin / 2
+        for (px, py), (fx, fy) in zip(o.points, o.origins):
+            if abs(self.current.locate((px, py), window=80)[1]) - math.hypot(px - fx, py - fy) * CONE_HALF_TAN < corridor:
+                return True
+        return False
+
+    def _blocking(self, pose, s_robot: float):
+        """The nearest known obstacle whose disc, and one of its echoes, reach into the robot's
+        corridor within the safety distance ahead, or None."""
+        best = None
+        for o in self.obstacles:
+            s_o, lat = self.current.locate((o.x_m, o.y_m))
+            ahead = s_o - o.radius_m - s_robot
+            if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
+                    and self._points_reach(o)):
+                if best is None or ahead < best[0]:
+                    best = (ahead, o)
+        return None if best is None else best[1]
+
+    # ---- detours and stops ---------------------------------------------------------------
+    def _choose_side(self, obstacle: Obstacle, motion: float) -> int:
+        """+1 to pass on the left of the direction of motion, -1 on the right: away from the
+        obstacle's offset, or for one on the line the paper's sensor pairs."""
+        _, lateral = self.track.locate((obstacle.x_m, obstacle.y_m))
+        if abs(lateral) > max(0.03, obstacle.uncertainty_m / 2):
+            side = -1 if lateral > 0 else 1
+        else:
+            left = self.latest.get(self._sensor_towards(motion + math.radians(60)))
+            right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
+            far = 10.0
+            side = 1 if (left if left is not None else far) >= (right if right is not None else far) else -1
+        return side
+
+    def _sensor_towards(self, world_angle: float) -> int:
+        heading = self._heading
+        return min(range(len(self.sensors)), key=lambda i: abs(wrap_angle(heading + self.sensors[i] - world_angle)))
+
+    def _need(self, obstacle: Obstacle, side: int) -> float:
+        _, lat_obs = self.track.locate((obstacle.x_m, obstacle.y_m))
+        return side * lat_obs + obstacle.radius_m + self.r_robot + self.margin + min(obstacle.uncertainty_m, 0.15)

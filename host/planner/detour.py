@@ -1,0 +1,88 @@
+"""The detour's shape in the track's frame: the smoothed half-ellipse, widened, merged and blended from the robot."""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from host.control.base import RefPoint
+
+STEP_M = 0.05
+BLEND_M = 0.3  # a re-planned detour starts where the robot is and joins the new shape over this
+
+
+def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_bump: float, n_here: float,
+                   widening: bool, previous=None) -> list[tuple[float, float]]:
+    """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
+    the rejoin, passing `need_m` beside the obstacle at s_obs.
+
+    widening: the detour under way is re-planned wider; its bump keeps the span it would have
+    had from s_bump, a safety distance out (squeezed into what is left it would dip before the
+    obstacle). previous: the detour under way, kept where it is wider (the next obstacle on the
+    same side); the result then ends where the later of the two does.
+    """
+    offsets = detour_offsets(s_start, s_end, s_obs, need_m)
+    if widening and s_bump < s_start:
+        wide = detour_offsets(s_bump, s_end, s_obs, need_m)
+        offsets = [(s_start, float(np.interp(s_start, *zip(*wide))))] + [(si, ni) for si, ni in wide if si > s_start]
+    if previous:
+        s_end = max(s_end, previous[-1][0])
+        grid = np.linspace(s_start, s_end, max(8, int((s_end - s_start) / STEP_M) + 1))
+        mine, before = np.array(offsets).T, np.array(previous).T
+        n = np.maximum(np.interp(grid, *mine, left=0.0, right=0.0), np.interp(grid, *before, left=0.0, right=0.0))
+        offsets = list(zip(grid.tolist(), n.tolist()))
+    if widening:
+        # From where the robot is beside the track, never inside the wider shape.
+        n_now = max(0.0, n_here)
+        return [(si, max(ni, n_now * _fade((si - s_start) / BLEND_M))) for si, ni in offsets]
+    if abs(n_here) > 0.01:
+        # From wherever the robot is (the other side, after a detour of its own).
+        blend = min(BLEND_M, (s_end - s_start) / 2)
+        return [(si, ni + (n_here - ni) * _fade((si - s_start) / blend)) for si, ni in offsets]
+    return offsets
+
+
+def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: float = STEP_M):
+    """(s, n) of the detour in the track's frame: the half-ellipse over [s_start, s_end], smoothed
+    into a bump that leaves and rejoins the track tangentially (a half-ellipse's vertical ends
+    would ask for an instant change of velocity: the wheels saturate and slip), then stretched
+    sideways until its offset abeam the obstacle is `need_m` again."""
+    n_pts = max(8, int((s_end - s_start) / step_m) + 1)
+    s_grid = np.linspace(s_start, s_end, n_pts)
+    shape = _bump(n_pts)
+    abeam = float(np.interp(s_obs, s_grid, shape))
+    return list(zip(s_grid.tolist(), (shape * (need_m / max(abeam, 1e-6))).tolist()))
+
+
+@functools.lru_cache(maxsize=256)
+def _bump(n_pts: int) -> np.ndarray:
+    """The smoothed half-ellipse on n_pts points, ends at 0 (its shape depends on n_pts alone:
+    cached, the planner re-plans within a control cycle)."""
+    u = np.linspace(-1.0, 1.0, n_pts)
+    n = np.sqrt(np.clip(1.0 - u ** 2, 0.0, 1.0))
+    # Gaussian smoothing over a quarter of the detour's length, ends pinned to the track.
+    sigma = max(2.0, n_pts / 8)
+    k = np.exp(-0.5 * (np.arange(-3 * int(sigma), 3 * int(sigma) + 1) / sigma) ** 2)
+    padded = np.concatenate([np.zeros(len(k) // 2), n, np.zeros(len(k) // 2)])
+    smoothed = np.convolve(padded, k / k.sum(), mode="valid")
+    smoothed -= np.linspace(smoothed[0], smoothed[-1], n_pts)
+    smoothed.setflags(write=False)
+    return smoothed
+
+
+def _fade(u: float) -> float:
+    """1 at u = 0 down to 0 at u >= 1, smoothly (a smoothstep)."""
+    u = min(1.0, max(0.0, u))
+    return 1.0 - u * u * (3 - 2 * u)
+
+
+class Hold:
+    """A reference that stands still: the safe stop."""
+    duration_s = 0.0
+    name = "stop"
+
+    def __init__(self, xy, heading):
+        self.xy, self.heading = xy, heading
+
+    def __call__(self, t):
+        return RefPoint(self.xy[0], self.xy[1], self.heading, 0.0, 0.0, 0.0)
