@@ -21,7 +21,7 @@ class PlanningParams:
 
     kind: str = "prm"
     node_count: int = 1000
-    neighbours: int = 10
+    neighbours: int | None = None  # k nearest; None: the kind's own (default_neighbours)
     robot_radius_m: float = 0.234
     margin_m: float = 0.05
     seed: int = 0
@@ -46,6 +46,13 @@ class Roadmap:
     edges_checked: bool
     build_s: float = 0.0
     stats: dict = field(default_factory=dict)
+
+
+def default_neighbours(kind: str) -> int:
+    """prm: 20 (at 1000 nodes, 10 left 1 % of paths more than 10 % over the optimum; 20 none,
+    docs/cloud.md). lazy_prm: 10 (with 20, more of each path's unchecked edges collide and 4 %
+    of queries ran out of lazy rounds)."""
+    return 20 if kind == "prm" else 10
 
 
 def prm_star_neighbours(node_count: int) -> int:
@@ -119,9 +126,10 @@ def knn_pairs(nodes: np.ndarray, k: int) -> np.ndarray:
 def build_roadmap(obstacles: ObstacleSet, params: PlanningParams) -> Roadmap:
     """Sample params.node_count free nodes, join k nearest neighbours, keep the edges the robot can sweep.
 
-    prm: k = params.neighbours; prm_star: k from prm_star_neighbours(n), which makes the roadmap's
-    paths converge to the optimum as n grows; lazy_prm: prm's edges left unchecked, so the robot
-    checks only the edges of the paths it finds (cheap precompute, more work per query).
+    prm: k = params.neighbours (or the kind's default); prm_star: k from prm_star_neighbours(n),
+    which makes the roadmap's paths converge to the optimum as n grows; lazy_prm: prm's edges
+    left unchecked, so the robot checks only the edges of the paths it finds (cheap precompute,
+    more work per query).
     """
     if params.kind not in KINDS:
         raise ValueError(f"unknown roadmap kind {params.kind!r} (known: {', '.join(KINDS)})")
@@ -131,7 +139,8 @@ def build_roadmap(obstacles: ObstacleSet, params: PlanningParams) -> Roadmap:
                                   params.clearance_m, rng)
     nodes = np.vstack([near, sample_free(obstacles, params.node_count - len(near), params.clearance_m, rng)])
     t_sample = time.perf_counter()
-    k = prm_star_neighbours(len(nodes)) if params.kind == "prm_star" else params.neighbours
+    k = prm_star_neighbours(len(nodes)) if params.kind == "prm_star" else (params.neighbours
+                                                                          or default_neighbours(params.kind))
     pairs = knn_pairs(nodes, k)
     t_knn = time.perf_counter()
     checked = params.kind != "lazy_prm"

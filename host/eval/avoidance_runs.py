@@ -60,5 +60,6 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
     return dict(collisions=emu.collisions, clearance_cm=100 * min(r["clearance_m"] for r in rows),
                 arrived=record.stopped_by == "done" and not planner.stopped, stopped=planner.stopped,
                 end_error_cm=100 * math.dist((end["true_x_m"], end["true_y_m"]), goal), rejoin_cm=rejoins,
-                detours=sum(e.kind in ("detour", "chain") for e in planner.events), planner_max_us=max(record.planner_us),
+                detours=sum(e.kind in ("detour", "chain") for e in planner.events),
+                planner_max_us=max(record.planner_us),
                 events=[e.kind for e in planner.events], record=record)

@@ -156,7 +156,8 @@ class AvoidancePlanner(CorridorQueries):
         forward = abs(bearing) <= FORWARD_HALF_ANGLE_RAD
         if self.mode == "detour":
             if forward and distance < self.stop_distance:
-                self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, at ({point[0]:.2f}, {point[1]:.2f})")
+                self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, "
+                                    f"at ({point[0]:.2f}, {point[1]:.2f})")
             elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
                 self._plan_detour(t, pose, obstacle, motion, keep_side=True)
             elif (abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount
@@ -168,7 +169,8 @@ class AvoidancePlanner(CorridorQueries):
                                     f"{s_hit - s_robot:.2f} m along, at ({point[0]:.2f}, {point[1]:.2f})")
             return
         if forward and distance < self.stop_distance:
-            self._stop(t, pose, f"obstacle {distance:.2f} m ahead, too close to pass: at ({point[0]:.2f}, {point[1]:.2f})")
+            self._stop(t, pose, f"obstacle {distance:.2f} m ahead, too close to pass: "
+                                f"at ({point[0]:.2f}, {point[1]:.2f})")
             return
         blocking = self._blocking(pose, s_robot)
         if blocking is not None:
@@ -210,7 +212,8 @@ class AvoidancePlanner(CorridorQueries):
         track = self.track
         # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
         # would otherwise cut the corner towards the obstacle.
-        s_start = min(track.locate((pose[0], pose[1]), window=60)[0], track.locate((self.reference(t).x_m, self.reference(t).y_m), window=60)[0])
+        ref = self.reference(t)
+        s_start = min(track.locate((pose[0], pose[1]), window=60)[0], track.locate((ref.x_m, ref.y_m), window=60)[0])
         s_obs, lat_obs = track.locate((obstacle.x_m, obstacle.y_m))
         s_end = min(track.length_m, s_obs + obstacle.radius_m + self.rejoin)
         if s_end - s_start < 2 * STEP_M:
@@ -260,7 +263,8 @@ class AvoidancePlanner(CorridorQueries):
         obstacles seen so far are left to the route, which was planned around them."""
         self.track = PathIndex(list(path_xy))
         self._pending = None
-        self._set_reference(from_path("track", self.track.points, self.cruise, self.accel), t, PathIndex(self.track.points))
+        self._set_reference(from_path("track", self.track.points, self.cruise, self.accel), t,
+                            PathIndex(self.track.points))
         self.mode, self.stopped, self.obstacles, self._avoiding, self._planned_for = "track", None, [], None, []
         self.events.append(AvoidanceEvent(t, "retrack", dict(why=why, x_m=pose[0], y_m=pose[1],
                                                              length_m=round(self.track.length_m, 3))))
@@ -277,8 +281,9 @@ class AvoidancePlanner(CorridorQueries):
         if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02:
             self._motion_at_rest = math.atan2(ref.vy_m_s, ref.vx_m_s)
         # A round robot turning in place sweeps no new ground: looking all round is safe here.
-        hold = (StationarySweep(here, pose[2], *self._stationary, settle_s=SETTLE_BEFORE_SWEEP_S) if self.sweep_after_stop
-                else Hold(here, pose[2]))
+        hold = Hold(here, pose[2])
+        if self.sweep_after_stop:
+            hold = StationarySweep(here, pose[2], *self._stationary, settle_s=SETTLE_BEFORE_SWEEP_S)
         self._set_reference(hold, t, PathIndex([here, (here[0] + 1e-3, here[1])]))
         self.stopped = reason
         self.mode = "stopped"

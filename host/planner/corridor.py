@@ -25,7 +25,8 @@ class CorridorQueries:
         obstacle on it."""
         corridor = self.r_robot + self.margin / 2
         for (px, py), (fx, fy) in zip(o.points, o.origins):
-            if abs(self.current.locate((px, py), window=80)[1]) - math.hypot(px - fx, py - fy) * CONE_HALF_TAN < corridor:
+            across = math.hypot(px - fx, py - fy) * CONE_HALF_TAN
+            if abs(self.current.locate((px, py), window=80)[1]) - across < corridor:
                 return True
         return False
 

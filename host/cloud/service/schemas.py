@@ -24,7 +24,8 @@ class Strict(BaseModel):
 class Planning(Strict):
     kind: Literal["prm", "prm_star", "lazy_prm"] = "prm"
     node_count: int = Field(1000, ge=10, le=MAX_NODES)
-    neighbours: int = Field(10, ge=2, le=30, description="k of k-nearest (prm, lazy_prm); prm_star picks its own")
+    neighbours: int | None = Field(None, ge=2, le=30, description="k of k-nearest (prm, lazy_prm; default 20 and 10); "
+                                                                  "prm_star picks its own")
     robot_radius_m: float = Field(default_factory=_robot_radius_m, ge=0.05, le=2.0)
     margin_m: float = Field(0.05, ge=0.0, le=0.5)
     seed: int = Field(0, ge=0, le=2**31 - 1)
