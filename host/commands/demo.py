@@ -8,8 +8,7 @@ import urllib.parse
 from pathlib import Path
 
 from host.commands import CliError
-
-CRUISE_M_S = 0.5  # issue 5's cruise speed
+from host.eval.avoidance_runs import CRUISE_M_S
 
 
 def add_parser(subparsers):

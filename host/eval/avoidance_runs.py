@@ -8,7 +8,7 @@ import random
 import urllib.parse
 
 TRACK_LENGTH_M = 4.0
-CRUISE_M_S = 0.5  # issue 5's cruise speed
+CRUISE_M_S = 0.5  # the two-obstacle experiment's cruise speed (the demo's target figures are at it)
 
 
 def random_world(directory: pathlib.Path, seed: int) -> pathlib.Path:
