@@ -37,7 +37,7 @@ def test_the_paper_scenario_passes_both_obstacles_and_returns_to_the_line():
     assert emu.collisions == 0
     assert min(r["clearance_m"] for r in record.rows) >= 0.05
     assert [e.kind for e in planner.events if e.kind != "widen"] == ["detour", "rejoined", "detour", "rejoined"]
-    times = [r["t_s"] for r in record.rows]
+    times = [r["ref_t_s"] for r in record.rows]  # the planner's events are on the reference's clock
     rejoins = [abs(record.rows[bisect.bisect_left(times, e.t_s)]["true_y_m"]) for e in planner.events
                if e.kind == "rejoined"]
     assert len(rejoins) == 2 and max(rejoins) <= 0.02

@@ -75,7 +75,7 @@ def _result(record, planner, emulator, robot, track) -> dict:
     path_length = sum(math.dist(a, b) for a, b in zip(truth, truth[1:]))
     # After each obstacle: the ground truth's distance from the line when the planner rejoins it
     # (the next detour may start in that same cycle).
-    times = [r["t_s"] for r in rows]
+    times = [r.get("ref_t_s", r["t_s"]) for r in rows]  # the planner's events are on the reference's clock
     rejoins = [round(100 * abs(rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)]["true_y_m"]), 2)
                for e in planner.events if e.kind == "rejoined"]
     planner_us = sorted(record.planner_us)

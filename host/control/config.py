@@ -19,6 +19,8 @@ _RANGES = {
     "outer.kp_heading": (0.0, 20.0, "1/s"), "outer.ki_heading": (0.0, 20.0, "1/s^2"),
     "outer.integral_limit_m": (0.0, 2.0, "m"), "outer.integral_limit_rad": (0.0, 3.2, "rad"),
     "outer.wheel_accel_limit_m_s2": (0.1, 50.0, "m/s^2"),
+    "outer.lag_allowance_m": (0.0, 1.0, "m"), "outer.lag_span_m": (0.01, 2.0, "m"),
+    "outer.min_time_rate": (0.05, 1.0, ""),
     "reference.time_constant_s": (0.005, 5.0, "s"),
     "lyapunov.q": (1e-6, 1e6, ""),
     "adaptation.gamma_a": (0.0, 1e4, ""), "adaptation.gamma_b": (0.0, 1e4, ""),
@@ -40,7 +42,7 @@ _RANGES = {
     "avoidance.stationary_sweep_step_deg": (1.0, 60.0, "deg"), "avoidance.stationary_sweep_steps": (1, 12, ""),
 }
 _LISTS = {"fuzzy.centers"}
-_BOOLS = {"prediction.enabled", "avoidance.sweep_at_start", "avoidance.sweep_after_stop"}
+_BOOLS = {"prediction.enabled", "outer.time_scaling", "avoidance.sweep_at_start", "avoidance.sweep_after_stop"}
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 from host.control.base import Measurement, RefPoint
 from host.control.delay import DelayEstimate
+from host.control.governor import ReferenceClock
 from host.kinematics import Odometry
 from host.link import LinkError
 
@@ -45,6 +46,7 @@ class ControlSession:
         # switches to detours (host/planner/avoidance.py).
         self.planner = planner_factory(self.path) if planner_factory else None
         self.reference, self.origin, self.settle_s = reference, origin, settle_s
+        self.clock = ReferenceClock(cfg)
         self.delay = DelayEstimate(cfg["prediction.initial_delay_s"], cfg["prediction.max_delay_s"],
                                    robot.link.telemetry_period_s)
         self.emulator = emulator
@@ -75,9 +77,8 @@ class ControlSession:
         # However the planner moves the end (detours, re-plans), a run ends: three times the
         # track's own time plus half a minute, then a safe stop with the reason.
         limit = 3.0 * self.reference.duration_s + 30.0
-        planner, ref_fn = self.planner, self.ref_fn
-        if planner is not None:
-            ref_fn = planner.reference
+        planner, clock = self.planner, self.clock
+        base = planner.reference if planner is not None else self.ref_fn
         while True:
             sample = link.latest_sample(0.5)
             if sample is None:
@@ -87,12 +88,16 @@ class ControlSession:
             m = Measurement(t, sample.t_mcu_s - last, tuple(c * mpc for c in sample.counts), tuple(pose),
                             self.delay.value(link.stats.latencies_s))
             last = sample.t_mcu_s
+            # The reference's own time: it slows while the robot lags (governor.py); the planner
+            # lives on it too, so its detours start where the reference is.
+            tau = clock.advance(t)
             if planner is not None:
                 start = time.perf_counter()
-                planner.update(t, pose, sample.sonar.sensor, sample.sonar.distance_cm, sample.new_sonar)
+                planner.update(tau, pose, sample.sonar.sensor, sample.sonar.distance_cm, sample.new_sonar)
                 record.planner_us.append((time.perf_counter() - start) * 1e6)
                 end = planner.end_s + self.settle_s
                 record.stopped_by = planner.stopped or "done"  # a stop may be lifted (a repaired route)
+            ref_fn = clock.mapped(base, t)
             start = time.perf_counter()
             command = self.controller.step(m, ref_fn)
             record.step_us.append((time.perf_counter() - start) * 1e6)
@@ -100,8 +105,9 @@ class ControlSession:
             row = dict(t_s=t, x_m=pose[0], y_m=pose[1], heading_rad=pose[2], targets=command.targets,
                        saturated=command.saturated, effort=command.effort, delay_s=m.delay_s,
                        sonar=(sample.sonar.sensor, sample.sonar.distance_cm) if sample.new_sonar else None)
-            ref = ref_fn(t)
-            row.update(ref_x_m=ref.x_m, ref_y_m=ref.y_m)
+            ref = base(tau)
+            clock.observe(pose, ref)
+            row.update(ref_x_m=ref.x_m, ref_y_m=ref.y_m, ref_t_s=tau)
             if planner is not None:
                 row["mode"] = planner.mode
             if self.emulator is not None:
@@ -113,7 +119,7 @@ class ControlSession:
             record.rows.append(row)
             if self.on_progress is not None:
                 self.on_progress(t, end)
-            if t >= end:
+            if tau >= end:
                 break
             if t >= limit:
                 record.stopped_by = f"run stopped after {limit:.0f} s, the time limit of this trajectory"

@@ -54,7 +54,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
     planner, rows = session.planner, record.rows
     end = rows[-1]
     goal = session.path[-1]
-    times = [r["t_s"] for r in rows]
+    times = [r.get("ref_t_s", r["t_s"]) for r in rows]  # the planner's events are on the reference's clock
     rejoins = [abs(rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)]["true_y_m"] - goal[1]) * 100
                for e in planner.events if e.kind == "rejoined"]
     return dict(collisions=emu.collisions, clearance_cm=100 * min(r["clearance_m"] for r in rows),

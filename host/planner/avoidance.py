@@ -158,10 +158,10 @@ class AvoidancePlanner(CorridorQueries):
             if forward and distance < self.stop_distance:
                 self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, "
                                     f"at ({point[0]:.2f}, {point[1]:.2f})")
-            elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
-                self._plan_detour(t, pose, obstacle, motion, keep_side=True)
-            elif (abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount
-                  and s_hit < self._detour_end_s):
+            elif obstacle is self._avoiding and (self._need(obstacle, self._side) > self._planned_need + WIDEN_M
+                                                 or self._beside(lateral, s_hit, s_robot)):
+                self._plan_detour(t, pose, obstacle, motion, keep_side=True)   # wider
+            elif self._beside(lateral, s_hit, s_robot):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
                 # stop while there is room, rather than wait for it to come dead ahead. What lies
                 # on the track beyond the detour's end is for the next detour, after the rejoin.
@@ -225,7 +225,7 @@ class AvoidancePlanner(CorridorQueries):
         if keep_side and obstacle is self._avoiding:
             # An estimate that grew once tends to grow again as the robot closes in: widen by
             # as much again, so the robot is not always one re-plan behind.
-            need += need - self._planned_need
+            need = max(need + (need - self._planned_need), self._planned_need + WIDEN_M)
         n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
                                  n_here, widening=keep_side, previous=self._offsets if merge else None)
@@ -247,6 +247,11 @@ class AvoidancePlanner(CorridorQueries):
             obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
             side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
             along_axis_m=round((s_end - s_start) / 2, 3))))
+
+    def _beside(self, lateral: float, s_hit: float, s_robot: float) -> bool:
+        """An echo on the detour itself, ahead within the safety distance and before its end."""
+        return (abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount
+                and s_hit < self._detour_end_s)
 
     def _finish_plan(self, t: float) -> None:
         detour, n_points = self._pending
