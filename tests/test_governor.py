@@ -5,7 +5,8 @@ from host.control.base import RefPoint
 from host.control.config import load_controller_config
 from host.control.governor import ReferenceClock
 
-CFG = load_controller_config()
+_LOADED = load_controller_config()
+CFG = type(_LOADED)(dict(_LOADED.values, **{"outer.time_scaling": True}), "test: on")
 
 
 def ref_at(x, vx=0.5):
@@ -46,7 +47,7 @@ def test_the_controller_sees_times_near_now_mapped_near_the_reference_time():
 
 
 def test_switched_off_the_reference_runs_on_the_measurement_clock():
-    values = dict(CFG.values, **{"outer.time_scaling": False})
+    values = dict(_LOADED.values, **{"outer.time_scaling": False})
     clock = ReferenceClock(type(CFG)(values, "test"))
     clock.advance(0.0)
     clock.observe((0.0, 0.0, 0.0), ref_at(5.0))

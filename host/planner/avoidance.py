@@ -158,8 +158,7 @@ class AvoidancePlanner(CorridorQueries):
             if forward and distance < self.stop_distance:
                 self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, "
                                     f"at ({point[0]:.2f}, {point[1]:.2f})")
-            elif obstacle is self._avoiding and (self._need(obstacle, self._side) > self._planned_need + WIDEN_M
-                                                 or self._beside(lateral, s_hit, s_robot)):
+            elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
                 self._plan_detour(t, pose, obstacle, motion, keep_side=True)   # wider
             elif self._beside(lateral, s_hit, s_robot):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
