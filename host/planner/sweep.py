@@ -52,6 +52,8 @@ class StationarySweep:
     def offset(self, t_s: float) -> tuple[float, float]:
         """(heading offset, its rate) at t."""
         for start, a, b, turn, dwell in self.moves:
+            if t_s < start:
+                return a, 0.0  # settling before the first turn
             if t_s < start + turn:
                 u = max(0.0, t_s - start) / turn if turn > 0 else 1.0
                 return a + (b - a) * u, (self.rate if b > a else -self.rate)
