@@ -26,7 +26,8 @@ class CorridorQueries:
         corridor = self.r_robot + self.margin / 2
         for (px, py), (fx, fy) in zip(o.points, o.origins):
             across = math.hypot(px - fx, py - fy) * CONE_HALF_TAN
-            if abs(self.current.locate((px, py), window=80)[1]) - across < corridor:
+            # A full search: a windowed one would move the index's hint, which progress() keeps at the robot.
+            if abs(self.current.locate((px, py))[1]) - across < corridor:
                 return True
         return False
 
