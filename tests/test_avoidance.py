@@ -1,5 +1,4 @@
 """Avoidance on the paper's two-obstacle scenario, on other worlds and seeded random ones, and the detour's geometry."""
-import bisect
 import math
 
 import pytest
@@ -7,7 +6,7 @@ import pytest
 import sim_device
 from host.control.config import load_controller_config
 from host.control.session import ControlSession
-from host.eval.avoidance_runs import avoidance_run, random_world
+from host.eval.avoidance_runs import avoidance_run, random_world, rows_at_rejoins
 from host.eval.cases import make_controller
 from host.link import Link
 from host.planner import trajectory as tr
@@ -37,9 +36,7 @@ def test_the_paper_scenario_passes_both_obstacles_and_returns_to_the_line():
     assert emu.collisions == 0
     assert min(r["clearance_m"] for r in record.rows) >= 0.05
     assert [e.kind for e in planner.events if e.kind != "widen"] == ["detour", "rejoined", "detour", "rejoined"]
-    times = [r["ref_t_s"] for r in record.rows]  # the planner's events are on the reference's clock
-    rejoins = [abs(record.rows[bisect.bisect_left(times, e.t_s)]["true_y_m"]) for e in planner.events
-               if e.kind == "rejoined"]
+    rejoins = [abs(r["true_y_m"]) for r in rows_at_rejoins(record.rows, planner.events)]
     assert len(rejoins) == 2 and max(rejoins) <= 0.02
     end = record.rows[-1]
     assert math.dist((end["true_x_m"], end["true_y_m"]), (4.0, 0.0)) <= 0.03

@@ -64,7 +64,6 @@ class CloudRoute:
         self.sensors, self.mount = robot.sonar.angles_rad, robot.sonar.mount_radius_m
         self.report_range_m, self.report_radius_m = report_range_m, report_radius_m
         self.repair_wait_s = repair_wait_s
-        self.reported = 0
         self.known_echoes = 0
         self.repairs = 0
         self.repair_ms: list[float] = []     # stop to new route, in MCU time
@@ -72,8 +71,13 @@ class CloudRoute:
         self._sent: list[tuple[float, float]] = []
         self._accounted = np.zeros((0, 2))   # reported points the current route was planned around
         self._asked: int | None = None
+        self._asking_with = 0                 # how many of _sent had been reported when the repair was asked
         self._waiting_since: float | None = None
         self._final = False                  # a repair was refused: the stop stands
+
+    @property
+    def reported(self) -> int:
+        return len(self._sent)
 
     def __getattr__(self, name):  # reference, events, hits, obstacles, ...
         return getattr(self.planner, name)
@@ -123,7 +127,6 @@ class CloudRoute:
             if near:
                 self.client.report_points(near, self.report_radius_m)
                 self._sent.extend(near)
-                self.reported += len(near)
         here = (pose[0], pose[1])
         if self._waiting_since is not None:
             self._await_repair(t, pose)

@@ -1,14 +1,13 @@
 """`kiwi demo`: the paper's two-obstacle experiment (Fig. 8) on the emulator with FAPC and avoidance."""
 from __future__ import annotations
 
-import bisect
 import json
 import math
 import urllib.parse
 from pathlib import Path
 
 from host.commands import CliError
-from host.eval.avoidance_runs import CRUISE_M_S
+from host.eval.avoidance_runs import CRUISE_M_S, rows_at_rejoins
 
 
 def add_parser(subparsers):
@@ -75,9 +74,7 @@ def _result(record, planner, emulator, robot, track) -> dict:
     path_length = sum(math.dist(a, b) for a, b in zip(truth, truth[1:]))
     # After each obstacle: the ground truth's distance from the line when the planner rejoins it
     # (the next detour may start in that same cycle).
-    times = [r.get("ref_t_s", r["t_s"]) for r in rows]  # the planner's events are on the reference's clock
-    rejoins = [round(100 * abs(rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)]["true_y_m"]), 2)
-               for e in planner.events if e.kind == "rejoined"]
+    rejoins = [round(100 * abs(r["true_y_m"]), 2) for r in rows_at_rejoins(rows, planner.events)]
     planner_us = sorted(record.planner_us)
     return dict(time_s=arrival, arrived=arrival is not None, stopped=record.stopped_by,
                 path_length_m=round(path_length, 3), min_clearance_cm=round(100 * min(r["clearance_m"] for r in rows), 2),

@@ -23,9 +23,9 @@ class ReferenceClock:
 
     def advance(self, t: float) -> float:
         """The reference time at the measurement time t (both in seconds from the run's start)."""
-        if self._t is None or not self.enabled:
-            self.tau = t if not self.enabled else self.tau
-        else:
+        if not self.enabled:
+            self.tau = t
+        elif self._t is not None:
             self.tau += self.rate * (t - self._t)
         self._t = t
         return self.tau

@@ -26,6 +26,12 @@ def random_world(directory: pathlib.Path, seed: int) -> pathlib.Path:
     return path
 
 
+def rows_at_rejoins(rows, events) -> list[dict]:
+    """The sample at each of the planner's rejoins (its events are on the reference's clock)."""
+    times = [r["ref_t_s"] for r in rows]
+    return [rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)] for e in events if e.kind == "rejoined"]
+
+
 def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc") -> dict:
     """FAPC with avoidance along the x axis from where the world starts the robot; the outcome.
 
@@ -54,9 +60,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
     planner, rows = session.planner, record.rows
     end = rows[-1]
     goal = session.path[-1]
-    times = [r.get("ref_t_s", r["t_s"]) for r in rows]  # the planner's events are on the reference's clock
-    rejoins = [abs(rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)]["true_y_m"] - goal[1]) * 100
-               for e in planner.events if e.kind == "rejoined"]
+    rejoins = [abs(r["true_y_m"] - goal[1]) * 100 for r in rows_at_rejoins(rows, planner.events)]
     return dict(collisions=emu.collisions, clearance_cm=100 * min(r["clearance_m"] for r in rows),
                 arrived=record.stopped_by == "done" and not planner.stopped, stopped=planner.stopped,
                 end_error_cm=100 * math.dist((end["true_x_m"], end["true_y_m"]), goal), rejoin_cm=rejoins,

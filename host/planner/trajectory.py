@@ -85,8 +85,6 @@ def from_path(name: str, xy, max_speed_m_s: float, max_accel_m_s2: float, headin
         k = np.where(d > 0, 2.0 * area2 / d, 0.0)
         bend = np.where(k > 1e-9, np.sqrt(max_accel_m_s2 / np.maximum(k, 1e-300)), max_speed_m_s)
     vmax = [max_speed_m_s] + np.minimum(bend, max_speed_m_s).tolist() + [max_speed_m_s]
-    if n == 2:
-        vmax = [max_speed_m_s, max_speed_m_s]
     vmax[0] = min(vmax[0], max(0.0, start_speed_m_s))
     if stop_at_end:
         vmax[-1] = 0.0
