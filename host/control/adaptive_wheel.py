@@ -45,6 +45,7 @@ class AdaptiveWheel:
         self.r_prev = 0.0
         self.e_int = 0.0
         self.e = 0.0
+        self.excess = 0.0  # applied minus wanted command: what saturation took away
 
     def _h(self, v: float) -> list[float]:
         return memberships(v / self.nominal.v_max_m_s, self.s.centers)
@@ -52,16 +53,35 @@ class AdaptiveWheel:
     def blended(self, v: float) -> tuple[float, float]:
         return blend(self._h(v), self.rules)
 
-    def reference_step(self, dt: float) -> None:
-        """(13) discretised exactly over the irregular interval, r held (zero-order hold)."""
-        self.v_m = self.r_prev + (self.v_m - self.r_prev) * math.exp(-dt / self.s.tau_m_s)
+    def top_speeds(self) -> tuple[float, float]:
+        """(forward, reverse) speed the adapted model settles at under full command, m/s: the fixed
+        point of v = -b_hat(v) (1 - d_hat) / a_hat(v), from the nominal no-load speed. Capped at
+        twice that speed, since a_hat may adapt to 0."""
+        cap = 2.0 * self.nominal.v_max_m_s
+        out = []
+        for sign in (1.0, -1.0):
+            v = sign * self.nominal.v_max_m_s
+            for _ in range(3):
+                a, b = self.blended(v)
+                v = sign * min(cap, b * (1.0 - self.d_hat) / max(-a, 1e-9))
+            out.append(abs(v))
+        return out[0], out[1]
 
-    def adapt(self, dt: float, v: float, u_applied: float, saturated: bool) -> None:
+    def reference_step(self, dt: float) -> None:
+        """(13) discretised exactly over the irregular interval, r held (zero-order hold). The
+        command saturation took away drives the model too (a modified reference model, Karason
+        and Annaswamy 1994): e then measures the parameter error alone, and adaptation can go on
+        while a wheel is saturated, which is when a weak motor shows itself."""
+        _, b = self.blended(self.v_m)
+        r = self.r_prev + self.s.tau_m_s * b * self.excess
+        self.v_m = r + (self.v_m - r) * math.exp(-dt / self.s.tau_m_s)
+
+    def adapt(self, dt: float, v: float, u_applied: float) -> None:
         """(18) at the sample t_k, with the command that was acting on the motor then."""
         s = self.s
         self.e = e = v - self.v_m
         excited = abs(self.r_prev) >= s.min_excitation * self.nominal.v_max_m_s and abs(u_applied) > 1e-6
-        if saturated or not excited:
+        if not excited:
             return
         # Robust form of (18): an error inside the dead band (encoder noise, quantisation) drives
         # nothing, and sigma-modification pulls every estimate gently back to the nominal model,

@@ -20,7 +20,8 @@ _RANGES = {
     "outer.integral_limit_m": (0.0, 2.0, "m"), "outer.integral_limit_rad": (0.0, 3.2, "rad"),
     "outer.wheel_accel_limit_m_s2": (0.1, 50.0, "m/s^2"),
     "outer.lag_allowance_m": (0.0, 1.0, "m"), "outer.lag_span_m": (0.01, 2.0, "m"),
-    "outer.min_time_rate": (0.05, 1.0, ""),
+    "outer.min_time_rate": (0.05, 1.0, ""), "outer.speed_headroom_fraction": (0.3, 1.0, ""),
+    "outer.feasibility_lookahead_s": (0.0, 2.0, "s"), "outer.time_rate_recovery_per_s": (0.1, 100.0, "1/s"),
     "reference.time_constant_s": (0.005, 5.0, "s"),
     "lyapunov.q": (1e-6, 1e6, ""),
     "adaptation.gamma_a": (0.0, 1e4, ""), "adaptation.gamma_b": (0.0, 1e4, ""),
@@ -42,7 +43,7 @@ _RANGES = {
     "avoidance.stationary_sweep_step_deg": (1.0, 60.0, "deg"), "avoidance.stationary_sweep_steps": (1, 12, ""),
 }
 _LISTS = {"fuzzy.centers"}
-_BOOLS = {"prediction.enabled", "outer.time_scaling", "avoidance.sweep_at_start", "avoidance.sweep_after_stop"}
+_BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling", "avoidance.sweep_at_start", "avoidance.sweep_after_stop"}
 
 
 @dataclass(frozen=True)

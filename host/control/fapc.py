@@ -67,7 +67,11 @@ class Fapc:
         applied = self.bank.history.at(m.t_s)
         for i, wheel in enumerate(self.wheels):
             wheel.reference_step(m.dt_s)
-            wheel.adapt(m.dt_s, v_hat[i], applied[i], self.saturated)
+            wheel.adapt(m.dt_s, v_hat[i], applied[i])
+        # Saturation handling: the twist is scaled to what the weakest wheel can give as adapted,
+        # so it keeps its direction; the reference's clock slows to the same limits (governor.py).
+        limits = [wheel.top_speeds() for wheel in self.wheels]
+        self.outer.v_limit = V_LIMIT_FRACTION * min(self.nominal.v_max_m_s, *(min(top) for top in limits))
         horizon = m.delay_s if self.predict else 0.0
         v_pred, pose_pred = self.bank.predict(m.t_s, horizon, self.bank.pose, self._model)
         ref = reference(m.t_s + horizon)
@@ -78,10 +82,13 @@ class Fapc:
         wanted = [wheel.control(m.dt_s, v_pred[i], v_ref[i], self.saturated) for i, wheel in enumerate(self.wheels)]
         commands, linear, clipped = actuate(wanted, [wheel.d_hat for wheel in self.wheels])
         saturated = clipped or factor < 1.0
+        for wheel, u, lin in zip(self.wheels, wanted, linear):
+            wheel.excess = lin - u
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.saturated = saturated
         targets = targets_from_commands(commands, self.nominal, self.directions)
         info = dict(v_hat=v_hat, v_ref=v_ref, v_pred=v_pred, e=[w.e for w in self.wheels],
                     b_hat=[[r.b for r in w.rules] for w in self.wheels], a_hat=[[r.a for r in w.rules] for w in self.wheels],
-                    d_hat=[w.d_hat for w in self.wheels], horizon_s=horizon, pose_pred=pose_pred)
+                    d_hat=[w.d_hat for w in self.wheels], horizon_s=horizon, pose_pred=pose_pred,
+                    wheel_limits_m_s=limits)
         return Command(targets, saturated, sum(abs(c) for c in commands), info)

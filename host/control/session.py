@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from host.control.base import Measurement, RefPoint
 from host.control.delay import DelayEstimate
 from host.control.governor import ReferenceClock
-from host.kinematics import Odometry
+from host.kinematics import Kinematics, Odometry
 from host.link import LinkError
 
 
@@ -46,7 +46,7 @@ class ControlSession:
         # switches to detours (host/planner/avoidance.py).
         self.planner = planner_factory(self.path) if planner_factory else None
         self.reference, self.origin, self.settle_s = reference, origin, settle_s
-        self.clock = ReferenceClock(cfg)
+        self.clock = ReferenceClock(cfg, Kinematics(robot).body_jacobian, robot.max_wheel_speed_m_s)
         self.delay = DelayEstimate(cfg["prediction.initial_delay_s"], cfg["prediction.max_delay_s"],
                                    robot.link.telemetry_period_s)
         self.emulator = emulator
@@ -106,7 +106,7 @@ class ControlSession:
                        saturated=command.saturated, effort=command.effort, delay_s=m.delay_s,
                        sonar=(sample.sonar.sensor, sample.sonar.distance_cm) if sample.new_sonar else None)
             ref = base(tau)
-            clock.observe(pose, ref)
+            clock.observe(pose, base, command.info.get("wheel_limits_m_s"))
             row.update(ref_x_m=ref.x_m, ref_y_m=ref.y_m, ref_t_s=tau)
             if planner is not None:
                 row["mode"] = planner.mode

@@ -1,0 +1,51 @@
+"""One adaptive wheel loop: the top speed it infers, and adaptation that a saturated command does not mislead."""
+import math
+
+import pytest
+
+from host.control.adaptive_wheel import AdaptiveWheel
+from host.control.config import load_controller_config
+from host.control.fapc import adaptive_settings
+from host.control.wheel_model import WheelModel, actuate
+from host.robot import load_robot
+
+NOMINAL = WheelModel.nominal(load_robot())
+SETTINGS = adaptive_settings(load_controller_config(), NOMINAL)
+
+
+def test_the_nominal_model_tops_out_at_the_no_load_speed_both_ways():
+    forward, reverse = AdaptiveWheel(NOMINAL, SETTINGS).top_speeds()
+    assert forward == pytest.approx(NOMINAL.v_max_m_s)
+    assert reverse == pytest.approx(NOMINAL.v_max_m_s)
+
+
+def test_a_weaker_adapted_gain_lowers_the_top_speed_in_proportion():
+    wheel = AdaptiveWheel(NOMINAL, SETTINGS)
+    for rule in wheel.rules:
+        rule.b *= 0.6
+    assert wheel.top_speeds()[0] == pytest.approx(0.6 * NOMINAL.v_max_m_s)
+
+
+def test_while_saturated_the_reference_model_follows_what_the_wheel_can_do():
+    """A plant that is exactly the nominal model, asked for more than its top speed: the command
+    clips; the modified reference model absorbs the clipped part, so the error stays at the noise
+    level and the estimates do not move, where a plain reference model would run away to r."""
+    wheel = AdaptiveWheel(NOMINAL, SETTINGS)
+    a, b, d = NOMINAL.a, NOMINAL.b, NOMINAL.dead_zone
+    v, dt, r = 0.0, 0.015, 1.5 * NOMINAL.v_max_m_s
+    worst, saturated = 0.0, False
+    for _ in range(200):
+        wheel.reference_step(dt)
+        wheel.adapt(dt, v, applied if _ else 0.0)
+        worst = max(worst, abs(wheel.e))
+        wanted = wheel.control(dt, v, r, saturated)
+        sent, linear, saturated = actuate([wanted], [wheel.d_hat])
+        applied = linear[0]
+        wheel.excess = applied - wanted
+        steady = -b * applied / a
+        v = steady + (v - steady) * math.exp(a * dt)
+    assert saturated
+    assert v == pytest.approx(NOMINAL.v_max_m_s, rel=1e-3)  # the plant at its top speed
+    assert worst < 0.02  # m/s; the model's own lag of one step
+    assert all(rule.b == pytest.approx(b, rel=0.02) for rule in wheel.rules)
+    assert wheel.d_hat == pytest.approx(d, abs=0.01)
