@@ -56,14 +56,19 @@ class AdaptiveWheel:
     def top_speeds(self) -> tuple[float, float]:
         """(forward, reverse) speed the adapted model settles at under full command, m/s: the fixed
         point of v = -b_hat(v) (1 - d_hat) / a_hat(v), from the nominal no-load speed. Capped at
-        twice that speed, since a_hat may adapt to 0."""
-        cap = 2.0 * self.nominal.v_max_m_s
+        twice that speed, since a_hat may adapt to 0. Beyond the outer centres only the outer
+        rule fires, so a first step that lands there is the fixed point (the usual case: one
+        evaluation per direction within the controller's budget)."""
+        v_max = self.nominal.v_max_m_s
+        cap = 2.0 * v_max
         out = []
-        for sign in (1.0, -1.0):
-            v = sign * self.nominal.v_max_m_s
+        for sign, shoulder in ((1.0, self.s.centers[-1] * v_max), (-1.0, -self.s.centers[0] * v_max)):
+            v = sign * v_max
             for _ in range(3):
                 a, b = self.blended(v)
                 v = sign * min(cap, b * (1.0 - self.d_hat) / max(-a, 1e-9))
+                if abs(v) >= shoulder:
+                    break
             out.append(abs(v))
         return out[0], out[1]
 
