@@ -16,7 +16,7 @@ import numpy as np
 
 from host.control.base import RefPoint, wrap_angle
 from host.planner.corridor import CorridorQueries
-from host.planner.detour import STEP_M, Hold, detour_lateral
+from host.planner.detour import STEP_M, Hold, detour_lateral, prepare_shapes
 from host.planner.obstacles import Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
 from host.planner.sweep import StationarySweep, weave
@@ -26,6 +26,7 @@ FORWARD_HALF_ANGLE_RAD = math.radians(35)  # a sensor "looks along the motion" w
 SIDE_HALF_ANGLE_RAD = math.radians(75)  # and diagonally ahead within this
 SETTLE_BEFORE_SWEEP_S = 0.5  # after a stop, stand still this long before turning to look round
 WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
+LONGEST_PREPARED_DETOUR_M = 8.0  # detour shapes made before the run up to this length
 
 
 @dataclass
@@ -53,6 +54,9 @@ class AvoidancePlanner(CorridorQueries):
                             len(self.sensors) * robot.sonar.spacing_s, robot.limits.max_yaw_rate_rad_s)
         self.sweep_after_stop = cfg["avoidance.sweep_after_stop"]
         self.track = PathIndex(list(path_xy))
+        # A detour spans an obstacle and its approach and rejoin, a chain of them a few: no more
+        # than the track, and rarely more than a few metres.
+        prepare_shapes(min(self.track.length_m, LONGEST_PREPARED_DETOUR_M))
         track = from_path("track", self.track.points, cruise_m_s, accel_m_s2)
         self._weave_t0 = 0.0
         self._after_sweep = None

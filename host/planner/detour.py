@@ -54,7 +54,17 @@ def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, st
     return list(zip(s_grid.tolist(), (shape * (need_m / max(abeam, 1e-6))).tolist()))
 
 
-@functools.lru_cache(maxsize=256)
+def prepare_shapes(longest_m: float) -> None:
+    """Makes the bump of every detour up to `longest_m` now, before the run: one made during a
+    control cycle costs 0.1-0.3 ms of the planner's 1 ms, and the first one several ms."""
+    for n_pts in range(8, min(_SHAPES, int(longest_m / STEP_M) + 2) + 1):
+        _bump(n_pts)
+
+
+_SHAPES = 1024
+
+
+@functools.lru_cache(maxsize=_SHAPES)
 def _bump(n_pts: int) -> np.ndarray:
     """The smoothed half-ellipse on n_pts points, ends at 0 (its shape depends on n_pts alone:
     cached, the planner re-plans within a control cycle)."""

@@ -18,6 +18,9 @@ class PathIndex:
         self._seg2 = np.einsum("ij,ij->i", self._delta, self._delta)
         self._seg = np.sqrt(self._seg2)
         self._s0 = np.array(self.s[:-1])
+        # A segment's length as the arc length sees it: one shorter than the arc length's
+        # resolution has none (point_at divides by the same).
+        self._span = np.diff(np.array(self.s))
         self._hint = 0
 
     @property
@@ -69,7 +72,7 @@ class PathIndex:
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.length_m)
         n = np.asarray(n, dtype=float)
         i = np.clip(np.searchsorted(self._s0, s, side="right") - 1, 0, len(self._s0) - 1)
-        seg = np.where(self._seg[i] > 0, self._seg[i], 1.0)
+        seg = np.where(self._span[i] > 0, self._span[i], 1.0)
         f = (s - self._s0[i]) / seg
         u = self._delta[i] / seg[:, None]
         x = self._start[i, 0] + f * self._delta[i, 0] - n * u[:, 1]
