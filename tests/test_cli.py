@@ -76,3 +76,20 @@ def test_every_subcommand_prints_its_help():
         with pytest.raises(SystemExit) as exit_info:
             parser.parse_args([name, "--help"])
         assert exit_info.value.code == 0, name
+
+
+def test_the_disturbed_demo_says_where_odometry_and_the_truth_end(tmp_path):
+    """Under the 3 % slip creep odometry reaches the end while the robot is short of it: the demo
+    reports both, and calls it an arrival only when the truth is within 3 cm."""
+    result = kiwi("demo", "--disturbed", "--out", str(tmp_path), timeout=120)
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "demo.json").read_text())["result"]
+    assert report["collisions"] == 0
+    assert report["odometry_time_s"] is not None
+    line = next(x for x in result.stdout.splitlines() if "time to the end" in x)
+    if report["arrived"]:
+        assert f"{report['time_s']:.2f} s" in line
+    else:
+        assert report["end_error_cm"] > 3.0
+        assert f"by odometry {report['odometry_time_s']:.2f} s" in line
+        assert f"true end is {report['end_error_cm']:.1f} cm away" in line

@@ -71,12 +71,15 @@ def _result(record, planner, emulator, robot, track) -> dict:
     truth = [(r["true_x_m"], r["true_y_m"]) for r in rows]
     goal = track.to_m
     arrival = next((r["t_s"] for r, p in zip(rows, truth) if math.dist(p, goal) <= 0.03), None)
+    # Where odometry says the robot reached the end: under wheel slip the truth may be short of it.
+    believed = next((r["t_s"] for r in rows if math.dist((r["x_m"], r["y_m"]), goal) <= 0.03), None)
     path_length = sum(math.dist(a, b) for a, b in zip(truth, truth[1:]))
     # After each obstacle: the ground truth's distance from the line when the planner rejoins it
     # (the next detour may start in that same cycle).
     rejoins = [round(100 * abs(r["true_y_m"]), 2) for r in rows_at_rejoins(rows, planner.events)]
     planner_us = sorted(record.planner_us)
-    return dict(time_s=arrival, arrived=arrival is not None, stopped=record.stopped_by,
+    return dict(time_s=arrival, arrived=arrival is not None, stopped=record.stopped_by, odometry_time_s=believed,
+                end_error_cm=round(100 * math.dist(truth[-1], goal), 1),
                 path_length_m=round(path_length, 3), min_clearance_cm=round(100 * min(r["clearance_m"] for r in rows), 2),
                 max_deviation_cm=round(100 * max(abs(p[1]) for p in truth), 1), rejoin_error_cm=rejoins,
                 collisions=emulator.collisions, planner_us_median=round(planner_us[len(planner_us) // 2], 1),
@@ -86,7 +89,14 @@ def _result(record, planner, emulator, robot, track) -> dict:
 def _print(result: dict, args) -> None:
     label = "with the combined disturbances" if args.disturbed else "nominal"
     print(f"the paper's two-obstacle experiment, {args.controller} with avoidance, {label}:")
-    rows = [("time to the end of the track", f"{result['time_s']:.2f} s" if result["time_s"] else "did not arrive"),
+    if result["time_s"]:
+        arrival = f"{result['time_s']:.2f} s"
+    elif result["odometry_time_s"]:
+        arrival = (f"by odometry {result['odometry_time_s']:.2f} s, but the true end is "
+                   f"{result['end_error_cm']:.1f} cm away (not within 3 cm)")
+    else:
+        arrival = f"did not arrive ({result['end_error_cm']:.1f} cm from the end)"
+    rows = [("time to the end of the track", arrival),
             ("stopped", result["stopped"]), ("path length", f"{result['path_length_m']:.2f} m"),
             ("minimum surface clearance", f"{result['min_clearance_cm']:.1f} cm"),
             ("maximum deviation from the line", f"{result['max_deviation_cm']:.1f} cm"),
