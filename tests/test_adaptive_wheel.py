@@ -49,3 +49,15 @@ def test_while_saturated_the_reference_model_follows_what_the_wheel_can_do():
     assert worst < 0.02  # m/s; the model's own lag of one step
     assert all(rule.b == pytest.approx(b, rel=0.02) for rule in wheel.rules)
     assert wheel.d_hat == pytest.approx(d, abs=0.01)
+
+
+def test_with_rules_that_differ_the_top_speed_is_the_models_own_fixed_point():
+    """A weak fast-forward rule and a strong slow one: the top speed lies where they blend, and
+    the answer must be where the blended model at that speed settles, not a step's overshoot."""
+    wheel = AdaptiveWheel(NOMINAL, SETTINGS)
+    wheel.rules[-1].b *= 0.35
+    forward, _ = wheel.top_speeds()
+    a, b = wheel.blended(forward)
+    settles = b * (1.0 - wheel.d_hat) / -a
+    assert forward < SETTINGS.centers[-1] * NOMINAL.v_max_m_s  # inside the blend: the case at issue
+    assert forward == pytest.approx(settles, rel=0.1)

@@ -1,4 +1,6 @@
 """The reference clock: full speed while the robot keeps up, slower as it lags, never faster."""
+import math
+
 import pytest
 
 from host.control.base import RefPoint
@@ -118,3 +120,29 @@ def test_a_reverse_limit_applies_to_a_wheel_turning_backwards():
     clock.observe((0.0, 0.0, 0.0), straight(0.5), weak_reverse)
     need = max(abs(v) / (FEASIBLE["outer.speed_headroom_fraction"] * (1.0 if v >= 0 else 0.25)) for v in speeds)
     assert clock.rate == pytest.approx(max(FEASIBLE["outer.min_time_rate"], 1.0 / need))
+
+
+def test_the_outer_loop_scales_by_each_wheels_own_limit_as_the_clock_counts_it():
+    """One weak wheel at rest does not slow a motion the other two can give: the outer loop and
+    the clock judge the same wheel speeds against the same per-wheel, per-direction limits."""
+    from host.control.outer_loop import OuterLoop
+
+    outer = OuterLoop(_LOADED, Kinematics(ROBOT), ROBOT.max_wheel_speed_m_s)
+    # Along (cos 30, sin 30) wheel 1 (at 30 degrees) does not turn; wheels 2 and 3 turn at +-0.866 v.
+    v = 0.6 / math.cos(math.radians(30))
+    ref = RefPoint(0.0, 0.0, 0.0, v * math.cos(math.radians(30)), v * math.sin(math.radians(30)), 0.0)
+    speeds = JACOBIAN @ [ref.vx_m_s, ref.vy_m_s, 0.0]
+    assert abs(speeds[0]) < 1e-9 and max(abs(speeds[1:])) == pytest.approx(0.6)
+    strong = 0.6 / FEASIBLE["outer.speed_headroom_fraction"] + 0.01
+    limits = [(0.2, 0.2), (strong, strong), (strong, strong)]
+    _, factor = outer.wheel_speeds((0.0, 0.0, 0.0), ref, 0.015, False, limits=limits)
+    assert factor == 1.0
+    clock = ReferenceClock(FEASIBLE, JACOBIAN, ROBOT.max_wheel_speed_m_s)
+    clock.advance(0.0)
+    clock.observe((0.0, 0.0, 0.0), fixed(ref), limits)
+    assert clock.rate == 1.0
+    # A weak reverse on the wheel that turns backwards is what scales it.
+    backwards = 1 if speeds[1] < 0 else 2
+    limits[backwards] = (strong, 0.5)
+    _, factor = outer.wheel_speeds((0.0, 0.0, 0.0), ref, 0.015, False, limits=limits)
+    assert factor == pytest.approx(0.5 / 0.6)

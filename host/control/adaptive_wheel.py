@@ -36,6 +36,31 @@ class AdaptiveSettings:
     error_dead_band: float = 0.0  # |e| below this (m/s) is noise: no adaptation
 
 
+TOP_SPEED_CAP = 2.0  # times the no-load speed: the top speed reported when the model never settles
+
+
+def _first_root(f, edges) -> float:
+    """The first zero of f from edges[0] on, f quadratic between consecutive edges (fitted there
+    through three points, so exact); edges[-1] if f stays below zero."""
+    lo, f_lo = edges[0], f(edges[0])
+    for hi in edges[1:]:
+        mid = 0.5 * (lo + hi)
+        f_mid, f_hi = f(mid), f(hi)
+        # f(x) = c0 + c1 u + c2 u^2 with u = (x - lo) / (hi - lo): through (0, f_lo), (1/2, f_mid), (1, f_hi).
+        c0, c2 = f_lo, 2.0 * (f_hi + f_lo) - 4.0 * f_mid
+        c1 = f_hi - f_lo - c2
+        if abs(c2) < 1e-12:
+            roots = [-c0 / c1] if abs(c1) > 1e-12 else []
+        else:
+            disc = c1 * c1 - 4.0 * c2 * c0
+            roots = [] if disc < 0 else [(-c1 - math.sqrt(disc)) / (2 * c2), (-c1 + math.sqrt(disc)) / (2 * c2)]
+        inside = sorted(u for u in roots if 0.0 <= u <= 1.0)
+        if inside:
+            return lo + inside[0] * (hi - lo)
+        lo, f_lo = hi, f_hi
+    return edges[-1]
+
+
 class AdaptiveWheel:
     def __init__(self, nominal: WheelModel, s: AdaptiveSettings):
         self.nominal, self.s = nominal, s
@@ -46,6 +71,7 @@ class AdaptiveWheel:
         self.e_int = 0.0
         self.e = 0.0
         self.excess = 0.0  # applied minus wanted command: what saturation took away
+        self._b_control = nominal.b  # the gain the control law divided by: excess acts through it
 
     def _h(self, v: float) -> list[float]:
         return memberships(v / self.nominal.v_max_m_s, self.s.centers)
@@ -54,22 +80,21 @@ class AdaptiveWheel:
         return blend(self._h(v), self.rules)
 
     def top_speeds(self) -> tuple[float, float]:
-        """(forward, reverse) speed the adapted model settles at under full command, m/s: the fixed
-        point of v = -b_hat(v) (1 - d_hat) / a_hat(v), from the nominal no-load speed. Capped at
-        twice that speed, since a_hat may adapt to 0. Beyond the outer centres only the outer
-        rule fires, so a first step that lands there is the fixed point (the usual case: one
-        evaluation per direction within the controller's budget)."""
+        """(forward, reverse) speed the adapted model settles at under full command, m/s: the first
+        speed from rest where a_hat(v) v + b_hat(v) (1 - d_hat) = 0. Between two rule centres the
+        memberships are linear in v, so that balance is a quadratic there: solved exactly, piece
+        by piece outward from rest (an iteration of v = -b_hat(v)(1 - d_hat)/a_hat(v) can
+        oscillate where the rules differ). Capped at twice the no-load speed, since a_hat may
+        adapt to 0."""
         v_max = self.nominal.v_max_m_s
-        cap = 2.0 * v_max
+        drive = 1.0 - self.d_hat
         out = []
-        for sign, shoulder in ((1.0, self.s.centers[-1] * v_max), (-1.0, -self.s.centers[0] * v_max)):
-            v = sign * v_max
-            for _ in range(3):
-                a, b = self.blended(v)
-                v = sign * min(cap, b * (1.0 - self.d_hat) / max(-a, 1e-9))
-                if abs(v) >= shoulder:
-                    break
-            out.append(abs(v))
+        for sign in (1.0, -1.0):
+            def balance(theta: float) -> float:
+                a, b = self.blended(sign * theta * v_max)
+                return -a * theta * v_max - b * drive
+            edges = [0.0] + sorted(sign * c for c in self.s.centers if sign * c > 0.0) + [TOP_SPEED_CAP]
+            out.append(v_max * _first_root(balance, edges))
         return out[0], out[1]
 
     def reference_step(self, dt: float) -> None:
@@ -77,8 +102,7 @@ class AdaptiveWheel:
         command saturation took away drives the model too (a modified reference model, Karason
         and Annaswamy 1994): e then measures the parameter error alone, and adaptation can go on
         while a wheel is saturated, which is when a weak motor shows itself."""
-        _, b = self.blended(self.v_m)
-        r = self.r_prev + self.s.tau_m_s * b * self.excess
+        r = self.r_prev + self.s.tau_m_s * self._b_control * self.excess
         self.v_m = r + (self.v_m - r) * math.exp(-dt / self.s.tau_m_s)
 
     def adapt(self, dt: float, v: float, u_applied: float) -> None:
@@ -115,10 +139,13 @@ class AdaptiveWheel:
         if not saturated:
             self.e_int = max(-0.5, min(0.5, self.e_int + self.e * dt))
         u = 0.0
+        inverse_b = 0.0
         for w, rule in zip(h, self.rules):
             if w:
                 u += w * ((a_m - rule.a) * v_pred + b_m * r - s.ke * self.e - s.ki * self.e_int) / rule.b
+                inverse_b += w / rule.b
         self.r_prev = r
+        self._b_control = 1.0 / inverse_b
         return u
 
     def lyapunov(self, v_true: float, a_true: float, b_true: float, d_true: float) -> float:

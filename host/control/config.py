@@ -20,7 +20,9 @@ _RANGES = {
     "outer.integral_limit_m": (0.0, 2.0, "m"), "outer.integral_limit_rad": (0.0, 3.2, "rad"),
     "outer.wheel_accel_limit_m_s2": (0.1, 50.0, "m/s^2"),
     "outer.lag_allowance_m": (0.0, 1.0, "m"), "outer.lag_span_m": (0.01, 2.0, "m"),
-    "outer.min_time_rate": (0.05, 1.0, ""), "outer.speed_headroom_fraction": (0.3, 1.0, ""),
+    # The headroom stays within the 0.95 of the top speed that FAPC's outer loop allows a wheel
+    # (fapc.V_LIMIT_FRACTION): a clock allowing more would plan what the loop then scales down.
+    "outer.min_time_rate": (0.05, 1.0, ""), "outer.speed_headroom_fraction": (0.3, 0.95, ""),
     "outer.feasibility_lookahead_s": (0.0, 2.0, "s"), "outer.time_rate_recovery_per_s": (0.1, 100.0, "1/s"),
     "reference.time_constant_s": (0.005, 5.0, "s"),
     "lyapunov.q": (1e-6, 1e6, ""),

@@ -21,6 +21,7 @@ from host.control.wheel_model import WheelModel, actuate, targets_from_commands
 from host.kinematics import Kinematics
 
 V_LIMIT_FRACTION = 0.95  # of the nominal no-load speed: headroom for the feedback terms
+TOP_SPEED_EVERY = 8  # samples (0.12 s) between fresh top speeds of the adapted models
 
 
 def adaptive_settings(cfg, nominal: WheelModel) -> AdaptiveSettings:
@@ -54,6 +55,8 @@ class Fapc:
         self.directions = robot.wheels.direction
         self.saturated = False
         self.applied = (0.0, 0.0, 0.0)
+        self._steps = 0
+        self._limits = [wheel.top_speeds() for wheel in self.wheels]
 
     def _model(self, i: int, v: float):
         return self.wheels[i].blended(v)
@@ -70,15 +73,19 @@ class Fapc:
             wheel.adapt(m.dt_s, v_hat[i], applied[i])
         # Saturation handling: the twist is scaled to what the weakest wheel can give as adapted,
         # so it keeps its direction; the reference's clock slows to the same limits (governor.py).
-        limits = [wheel.top_speeds() for wheel in self.wheels]
-        self.outer.v_limit = V_LIMIT_FRACTION * min(self.nominal.v_max_m_s, *(min(top) for top in limits))
+        # The estimates move over seconds: their top speeds are worked out every few samples.
+        if self._steps % TOP_SPEED_EVERY == 0:
+            self._limits = [wheel.top_speeds() for wheel in self.wheels]
+        self._steps += 1
+        limits = self._limits
+        caps = [tuple(V_LIMIT_FRACTION * min(self.nominal.v_max_m_s, top) for top in pair) for pair in limits]
         horizon = m.delay_s if self.predict else 0.0
         v_pred, pose_pred = self.bank.predict(m.t_s, horizon, self.bank.pose, self._model)
         ref = reference(m.t_s + horizon)
         # The wheels follow the reference model with its time constant: feed the trajectory's
         # velocity forward that much ahead, so the model's output is on time.
         ahead = reference(m.t_s + horizon + self.settings.tau_m_s) if self.predict else ref
-        v_ref, factor = self.outer.wheel_speeds(pose_pred, ref, m.dt_s, self.saturated, ahead)
+        v_ref, factor = self.outer.wheel_speeds(pose_pred, ref, m.dt_s, self.saturated, ahead, caps)
         wanted = [wheel.control(m.dt_s, v_pred[i], v_ref[i], self.saturated) for i, wheel in enumerate(self.wheels)]
         commands, linear, clipped = actuate(wanted, [wheel.d_hat for wheel in self.wheels])
         saturated = clipped or factor < 1.0

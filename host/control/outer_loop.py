@@ -28,10 +28,12 @@ class OuterLoop:
         self.ix = self.iy = self.ih = 0.0
         self.previous = [0.0, 0.0, 0.0]
 
-    def wheel_speeds(self, pose, ref: RefPoint, dt: float, saturated: bool, feedforward: RefPoint | None = None):
+    def wheel_speeds(self, pose, ref: RefPoint, dt: float, saturated: bool, feedforward: RefPoint | None = None,
+                     limits=None):
         """Returns (three wheel speeds m/s, scale factor <= 1). `feedforward` (default `ref`) supplies
         the velocity fed forward: a caller whose wheels lag by a known time constant takes it that
-        much ahead on the trajectory."""
+        much ahead on the trajectory. `limits`: each wheel's (forward, reverse) speed limit, m/s,
+        in place of `v_limit` for all (a caller that knows its wheels' top speeds)."""
         ff = feedforward or ref
         ex, ey = ref.x_m - pose[0], ref.y_m - pose[1]
         eh = wrap_angle(ref.heading_rad - pose[2])
@@ -46,8 +48,14 @@ class OuterLoop:
         c, s = math.cos(pose[2]), math.sin(pose[2])
         bx, by = c * vx + s * vy, -s * vx + c * vy
         speeds = [r[0] * bx + r[1] * by + r[2] * wz for r in self._rows]
-        peak = max(abs(v) for v in speeds)
-        factor = 1.0 if peak <= self.v_limit else self.v_limit / peak
+        if limits is None:
+            limits = ((self.v_limit, self.v_limit),) * 3
+        # The one factor that brings every wheel within its limit in the direction it turns.
+        factor = 1.0
+        for v, (forward, reverse) in zip(speeds, limits):
+            top = forward if v >= 0.0 else reverse
+            if abs(v) > top:
+                factor = min(factor, top / abs(v))
         speeds = [v * factor for v in speeds]
         # Traction: a wheel asked to change speed faster than the floor can follow slips, and slip
         # is what odometry cannot see. The change of all three is scaled by one factor, so the

@@ -198,7 +198,7 @@ class AvoidancePlanner(CorridorQueries):
             # Too close to the one being passed for the robot to go between (often the same
             # obstacle, its far echoes taken for another): no slalom, which would cross it.
             if passing is not None and (math.dist((o.x_m, o.y_m), (passing.x_m, passing.y_m)) - o.radius_m
-                                        - passing.radius_m < 2 * self.r_robot + self.margin):
+                                        - passing.radius_m < 2 * (self.r_robot + self.margin)):
                 continue
             # The other side: a slalom, once the robot is abeam the obstacle it is passing.
             s_here = self.track.locate((pose[0], pose[1]), window=60)[0]
