@@ -10,13 +10,11 @@ obstacles follow one another; a detour that is itself blocked ends in a safe sto
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-
-import numpy as np
 
 from host.control.base import RefPoint, wrap_angle
 from host.planner.corridor import CorridorQueries
-from host.planner.detour import STEP_M, Hold, detour_lateral, prepare_shapes
+from host.planner.detour import Hold, prepare_shapes
+from host.planner.detour_planning import WIDEN_M, AvoidanceEvent, DetourPlanning
 from host.planner.obstacles import Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
 from host.planner.sweep import StationarySweep, weave
@@ -25,18 +23,10 @@ from host.planner.trajectory import from_path
 FORWARD_HALF_ANGLE_RAD = math.radians(35)  # a sensor "looks along the motion" within this
 SIDE_HALF_ANGLE_RAD = math.radians(75)  # and diagonally ahead within this
 SETTLE_BEFORE_SWEEP_S = 0.5  # after a stop, stand still this long before turning to look round
-WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
 LONGEST_PREPARED_DETOUR_M = 8.0  # detour shapes made before the run up to this length
 
 
-@dataclass
-class AvoidanceEvent:
-    t_s: float
-    kind: str  # "detour", "rejoined", "stop"
-    detail: dict = field(default_factory=dict)
-
-
-class AvoidancePlanner(CorridorQueries):
+class AvoidancePlanner(CorridorQueries, DetourPlanning):
     def __init__(self, robot, cfg, path_xy, cruise_m_s: float, accel_m_s2: float):
         self.robot, self.cruise, self.accel = robot, cruise_m_s, accel_m_s2
         self.safety = cfg["avoidance.safety_distance_m"]
@@ -178,98 +168,6 @@ class AvoidancePlanner(CorridorQueries):
         blocking = self._blocking(pose, s_robot)
         if blocking is not None:
             self._plan_detour(t, pose, blocking, motion)
-
-    def _next_obstacle(self, t: float, pose) -> bool:
-        """On a detour, at each reading: a known obstacle other than the one being passed that
-        reaches into the detour's corridor is dealt with now, whether or not it echoes again.
-        On the same side it joins the detour under way; on the other side, when the rejoin would
-        leave too little room before it, a detour of its own starts from here. True if re-planned."""
-        s_robot = self.current.progress(pose)
-        for o in self.obstacles:
-            if any(o is p for p in self._planned_for) or not self._reaches(o, s_robot):
-                continue
-            ref = self.reference(t)
-            motion = math.atan2(ref.vy_m_s, ref.vx_m_s)
-            self._heading = pose[2]
-            if self._choose_side(o, motion) == self._side:
-                self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
-                return True
-            passing = self._avoiding
-            # Too close to the one being passed for the robot to go between (often the same
-            # obstacle, its far echoes taken for another): no slalom, which would cross it.
-            if passing is not None and (math.dist((o.x_m, o.y_m), (passing.x_m, passing.y_m)) - o.radius_m
-                                        - passing.radius_m < 2 * (self.r_robot + self.margin)):
-                continue
-            # The other side: a slalom, once the robot is abeam the obstacle it is passing.
-            s_here = self.track.locate((pose[0], pose[1]), window=60)[0]
-            if len(o.points) < 2 or (passing is not None
-                                     and s_here < self.track.locate((passing.x_m, passing.y_m))[0]):
-                continue
-            s_near = self.track.locate((o.x_m, o.y_m))[0] - o.radius_m
-            if s_near - self._offsets[-1][0] < self.r_robot + self.stop_distance:
-                self._plan_detour(t, pose, o, motion)
-                return True
-        return False
-
-    def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False,
-                     merge: bool = False) -> None:
-        """A detour around `obstacle` from where the robot is. keep_side: a widening (or, with
-        merge, the next obstacle on the same side: the detour under way is kept where it is wider)."""
-        self._heading = pose[2]
-        side = self._side if keep_side else self._choose_side(obstacle, motion)
-        track = self.track
-        # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
-        # would otherwise cut the corner towards the obstacle.
-        ref = self.reference(t)
-        s_start = min(track.locate((pose[0], pose[1]), window=60)[0], track.locate((ref.x_m, ref.y_m), window=60)[0])
-        s_obs, lat_obs = track.locate((obstacle.x_m, obstacle.y_m))
-        s_end = min(track.length_m, s_obs + obstacle.radius_m + self.rejoin)
-        if s_end - s_start < 2 * STEP_M:
-            self._stop(t, pose, "no room to detour before the end of the track")
-            return
-        need = self._need(obstacle, side)
-        if need < WIDEN_M:
-            return  # it clears the corridor after all (a wall beside the path)
-        if keep_side and obstacle is self._avoiding:
-            # An estimate that grew once tends to grow again as the robot closes in: widen by
-            # as much again, so the robot is not always one re-plan behind.
-            need = max(need + (need - self._planned_need), self._planned_need + WIDEN_M)
-        n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
-        offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
-                                 n_here, widening=keep_side, previous=self._offsets if merge else None)
-        s_end = offsets[-1][0]
-        self._offsets = offsets
-        grid, lateral = np.array(offsets).T
-        points = track.points_at(grid, side * lateral)
-        # The rest of the track keeps its own points (a straight track needs few).
-        rest = [track.point_at(s_end, 0.0)] + [p for p, si in zip(track.points, track.s) if si > s_end + STEP_M]
-        detour = points + rest[1:]
-        # Its speed profile is made in the next cycle (_finish_plan): the two halves of the work
-        # each fit well inside a cycle's budget; the robot keeps its reference 15 ms longer.
-        self._pending, self.planned_path = (detour, len(points)), detour
-        self.mode = "detour"
-        self._avoiding, self._side, self._planned_need = obstacle, side, need
-        if not any(obstacle is p for p in self._planned_for):
-            self._planned_for.append(obstacle)
-        self.events.append(AvoidanceEvent(t, "chain" if merge else "widen" if keep_side else "detour", dict(
-            obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
-            side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
-            along_axis_m=round((s_end - s_start) / 2, 3))))
-
-    def _beside(self, lateral: float, s_hit: float, s_robot: float) -> bool:
-        """An echo on the detour itself, ahead within the safety distance and before its end."""
-        return (abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount
-                and s_hit < self._detour_end_s)
-
-    def _finish_plan(self, t: float) -> None:
-        detour, n_points = self._pending
-        self._pending = None
-        ref = self.reference(t)
-        trajectory = from_path("detour", detour, self.cruise, self.accel,
-                               start_speed_m_s=math.hypot(ref.vx_m_s, ref.vy_m_s))
-        index = PathIndex(detour)
-        self._set_reference(trajectory, t, index)
-        self._detour_end_s = index.s[n_points - 1]  # where the detour's last point meets the track
 
     def retrack(self, t: float, pose, path_xy, why: str) -> None:
         """A new track from where the robot stands (a repaired route): the stop is lifted and the
