@@ -71,8 +71,8 @@ class Fapc:
         for i, wheel in enumerate(self.wheels):
             wheel.reference_step(m.dt_s)
             wheel.adapt(m.dt_s, v_hat[i], applied[i])
-        # Saturation handling: the twist is scaled to what the weakest wheel can give as adapted,
-        # so it keeps its direction; the reference's clock slows to the same limits (governor.py).
+        # Saturation handling: the twist is scaled so that each wheel stays within what it can give
+        # as adapted, so it keeps its direction; the reference's clock slows to the same limits.
         # The estimates move over seconds: their top speeds are worked out every few samples.
         if self._steps % TOP_SPEED_EVERY == 0:
             self._limits = [wheel.top_speeds() for wheel in self.wheels]

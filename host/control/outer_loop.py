@@ -8,8 +8,9 @@ from host.control.base import RefPoint, wrap_angle
 
 class OuterLoop:
     """PI on the world-frame pose error, with the reference velocity fed forward; the wheel speeds
-    come through the Jacobian and are scaled together when one would exceed `v_limit_m_s`. The
-    integral stops while the wheels are saturated (anti-windup) and is clamped."""
+    come through the Jacobian and are scaled together when one would exceed its limit (`v_limit_m_s`,
+    or the caller's per-wheel limits). The integral stops while the wheels are saturated
+    (anti-windup) and is clamped."""
 
     def __init__(self, cfg, kinematics, v_limit_m_s: float):
         self.kp, self.ki = cfg["outer.kp_xy"], cfg["outer.ki_xy"]
