@@ -45,7 +45,8 @@ _RANGES = {
     "avoidance.stationary_sweep_step_deg": (1.0, 60.0, "deg"), "avoidance.stationary_sweep_steps": (1, 12, ""),
 }
 _LISTS = {"fuzzy.centers"}
-_BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling", "avoidance.sweep_at_start", "avoidance.sweep_after_stop"}
+_BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling", "avoidance.sweep_at_start",
+          "avoidance.sweep_after_stop"}
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Planning a detour: its shape from where the robot is, its speed profile in the next cycle, and the next obstacle met on it."""
+"""Planning a detour: its shape from where the robot is, its speed profile, the next obstacle on it."""
 from __future__ import annotations
 
 import math
