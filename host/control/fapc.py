@@ -54,7 +54,6 @@ class Fapc:
         self.predict = predict and cfg["prediction.enabled"]
         self.directions = robot.wheels.direction
         self.saturated = False
-        self.applied = (0.0, 0.0, 0.0)
         self._steps = 0
         self._limits = [wheel.top_speeds() for wheel in self.wheels]
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 
 from host.control.base import RefPoint
+from host.control.outer_loop import limit_factor, wheel_speeds_of
 
 
 class ReferenceClock:
@@ -72,16 +73,13 @@ class ReferenceClock:
     def _feasible_rate(self, heading: float, base, limits) -> float:
         if not limits:
             return 1.0
-        c, s = math.cos(heading), math.sin(heading)
-        need = 0.0
+        usable = [(self.headroom * forward, self.headroom * reverse) for forward, reverse in limits]
+        rate = 1.0
         for k in range(3):
             r = base(self.tau + self.lookahead_s * k / 2.0)
-            bx, by = c * r.vx_m_s + s * r.vy_m_s, -s * r.vx_m_s + c * r.vy_m_s
-            for row, (forward, reverse) in zip(self._rows, limits):
-                v = row[0] * bx + row[1] * by + row[2] * r.wz_rad_s
-                top = self.headroom * (forward if v >= 0.0 else reverse)
-                need = max(need, abs(v) / max(top, 1e-6))
-        return 1.0 if need <= 1.0 else 1.0 / need
+            rate = min(rate, limit_factor(wheel_speeds_of(self._rows, heading, r.vx_m_s, r.vy_m_s, r.wz_rad_s),
+                                          usable))
+        return rate
 
     def mapped(self, base, t: float):
         """The reference as the controller sees it: times near t map to times near tau, and its

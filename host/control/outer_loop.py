@@ -6,6 +6,25 @@ import math
 from host.control.base import RefPoint, wrap_angle
 
 
+def wheel_speeds_of(rows, heading_rad: float, vx_m_s: float, vy_m_s: float, wz_rad_s: float) -> list[float]:
+    """A world-frame twist's three wheel speeds through the body Jacobian's rows (plain floats:
+    this runs every cycle, where numpy's per-call cost dominates a 3x3 product)."""
+    c, s = math.cos(heading_rad), math.sin(heading_rad)
+    bx, by = c * vx_m_s + s * vy_m_s, -s * vx_m_s + c * vy_m_s
+    return [r[0] * bx + r[1] * by + r[2] * wz_rad_s for r in rows]
+
+
+def limit_factor(speeds, limits) -> float:
+    """The one factor <= 1 that brings every wheel within its (forward, reverse) limit in the
+    direction it turns."""
+    factor = 1.0
+    for v, (forward, reverse) in zip(speeds, limits):
+        top = forward if v >= 0.0 else reverse
+        if abs(v) > top:
+            factor = min(factor, top / abs(v))
+    return factor
+
+
 class OuterLoop:
     """PI on the world-frame pose error, with the reference velocity fed forward; the wheel speeds
     come through the Jacobian and are scaled together when one would exceed its limit (`v_limit_m_s`,
@@ -46,17 +65,8 @@ class OuterLoop:
         vx = ff.vx_m_s + self.kp * ex + self.ki * self.ix
         vy = ff.vy_m_s + self.kp * ey + self.ki * self.iy
         wz = ff.wz_rad_s + self.kp_h * eh + self.ki_h * self.ih
-        c, s = math.cos(pose[2]), math.sin(pose[2])
-        bx, by = c * vx + s * vy, -s * vx + c * vy
-        speeds = [r[0] * bx + r[1] * by + r[2] * wz for r in self._rows]
-        if limits is None:
-            limits = ((self.v_limit, self.v_limit),) * 3
-        # The one factor that brings every wheel within its limit in the direction it turns.
-        factor = 1.0
-        for v, (forward, reverse) in zip(speeds, limits):
-            top = forward if v >= 0.0 else reverse
-            if abs(v) > top:
-                factor = min(factor, top / abs(v))
+        speeds = wheel_speeds_of(self._rows, pose[2], vx, vy, wz)
+        factor = limit_factor(speeds, limits or ((self.v_limit, self.v_limit),) * 3)
         speeds = [v * factor for v in speeds]
         # Traction: a wheel asked to change speed faster than the floor can follow slips, and slip
         # is what odometry cannot see. The change of all three is scaled by one factor, so the

@@ -88,8 +88,8 @@ class ControlSession:
             m = Measurement(t, sample.t_mcu_s - last, tuple(c * mpc for c in sample.counts), tuple(pose),
                             self.delay.value(link.stats.latencies_s))
             last = sample.t_mcu_s
-            # The reference's own time: it slows while the robot lags (governor.py); the planner
-            # lives on it too, so its detours start where the reference is.
+            # The reference's own time: it slows where the path asks more than the wheels can give
+            # (governor.py); the planner lives on it too, so its detours start where the reference is.
             tau = clock.advance(t)
             if planner is not None:
                 start = time.perf_counter()
