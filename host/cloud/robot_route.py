@@ -130,17 +130,16 @@ class CloudRoute:
         here = (pose[0], pose[1])
         if self._waiting_since is not None:
             self._await_repair(t, pose)
-        elif self.planner.stopped and not self._final and self.repairs >= MAX_REPAIRS:
+        elif not self.planner.stopped or self._final:
+            self.client.query(here, self.goal)
+        elif self.repairs >= MAX_REPAIRS:
             self._final = True
             self.planner.stopped += f"; the route was repaired {MAX_REPAIRS} times already"
-        elif self.planner.stopped and not self._final and self.planner.sweeping(t):
-            pass  # looking round first: what it sees is reported before the repair is asked for
-        elif self.planner.stopped and not self._final:
+        elif not self.planner.sweeping(t):
+            # Only after looking round: what it saw is reported before the repair is asked for.
             self._waiting_since, self._waiting_wall_s = t, time.monotonic()
             self._asked = self.client.replan(here, self.goal)
             self._asking_with = len(self._sent)
-        else:
-            self.client.query(here, self.goal)
 
     def _check_detour(self, t: float, pose) -> None:
         """The sonar's detour knows only what the sonars saw: one that runs into what the map (or
