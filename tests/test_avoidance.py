@@ -65,7 +65,9 @@ def test_seeded_random_obstacles_never_collide(seed, tmp_path):
     assert r["clearance_cm"] > 0
 
 
-@pytest.mark.parametrize("seed", range(1, 7))
+# 28, 34, 43 and 74 touched before: an obstacle known but no longer echoing after a rejoin, a late
+# widening the weak motor could not follow, a detour turning back across the obstacle's far side.
+@pytest.mark.parametrize("seed", [*range(1, 7), 28, 34, 43, 74])
 def test_seeded_random_obstacles_under_the_combined_disturbances_never_collide(seed, tmp_path):
     _outcome_is_safe(avoidance_run(random_world(tmp_path, seed), seed, True, ROBOT, CFG))
 

@@ -93,6 +93,7 @@ class ControlSession:
             tau = clock.advance(t)
             if planner is not None:
                 start = time.perf_counter()
+                planner.clock_rate = clock.rate
                 planner.update(tau, pose, sample.sonar.sensor, sample.sonar.distance_cm, sample.new_sonar)
                 record.planner_us.append((time.perf_counter() - start) * 1e6)
                 end = planner.end_s + self.settle_s

@@ -34,6 +34,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         self.assumed_r = cfg["avoidance.assumed_radius_m"]
         self.margin = cfg["avoidance.margin_m"]
         self.rejoin = cfg["avoidance.rejoin_m"]
+        self.max_offset = cfg["avoidance.max_offset_m"]
         self.r_robot = robot.body.radius_m
         self.sweep = (math.radians(cfg["avoidance.sweep_amplitude_deg"]), cfg["avoidance.sweep_period_s"])
         self.sensors = robot.sonar.angles_rad
@@ -43,6 +44,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
                             int(cfg["avoidance.stationary_sweep_steps"]),
                             len(self.sensors) * robot.sonar.spacing_s, robot.limits.max_yaw_rate_rad_s)
         self.sweep_after_stop = cfg["avoidance.sweep_after_stop"]
+        self._ping_cycle_m = cruise_m_s * len(self.sensors) * robot.sonar.spacing_s  # travel between two pings of a sensor
         self.track = PathIndex(list(path_xy))
         # A detour spans an obstacle and its approach and rejoin, a chain of them a few: no more
         # than the track, and rarely more than a few metres.
@@ -62,6 +64,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
             self._set_reference(track, 0.0, PathIndex(self.track.points))
             self.mode = "track"
         self.stopped: str | None = None
+        self.clock_rate = 1.0  # the reference clock's rate (session.py): below 1, the wheels are at their limit
         self.obstacles: list[Obstacle] = []
         self.events: list[AvoidanceEvent] = []
         self.latest: dict[int, float | None] = {}
@@ -107,11 +110,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             self.mode = "track"
             self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))
-            # An obstacle already known may lie ahead on the track now: it need not wait for an echo.
-            blocking = self._blocking(pose, self.current.progress(pose))
-            if blocking is not None:
-                ref = self.reference(t)
-                self._plan_detour(t, pose, blocking, math.atan2(ref.vy_m_s, ref.vx_m_s))
+            if self._plan_for_known(t, pose):
                 return
         if not new_reading or sonar_sensor is None:
             return
@@ -119,19 +118,27 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
             return
         distance = None if sonar_cm is None else sonar_cm / 100.0
         self.latest[sonar_sensor] = distance
-        if distance is None:
-            return
+        checked = distance is not None and self._take_echo(t, pose, sonar_sensor, distance)
+        if self.mode == "track" and not checked:
+            # The echo, if any, had the first say; an obstacle known from before that is a ping
+            # cycle inside the safety distance without one (between the cones by then, or behind
+            # the weave's look) is avoided all the same.
+            self._plan_for_known(t, pose, self._ping_cycle_m)
+
+    def _take_echo(self, t: float, pose, sonar_sensor: int, distance: float) -> bool:
+        """An echo ahead joins an obstacle; on a detour it may widen or block it, on the track
+        stop the robot or start a detour. True if it looked for a known obstacle to avoid."""
         ref = self.reference(t)
         motion = math.atan2(ref.vy_m_s, ref.vx_m_s) if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02 else None
         if motion is None:
             motion = self._motion_at_rest  # sweeping at rest: the way it is about to go, or was going
         if motion is None:
-            return
+            return False
         bearing = wrap_angle(pose[2] + self.sensors[sonar_sensor] - motion)
         point, origin = echo_point(pose, self.sensors[sonar_sensor], self.mount, distance)
         self.hits.append(point)
         if abs(bearing) > SIDE_HALF_ANGLE_RAD:
-            return
+            return False
         # Every echo ahead or diagonally ahead joins an obstacle, at any range: an obstacle beside
         # the line is seen from afar by the forward cone, then lost in the blind sector between
         # the cones as the robot comes closer. What matters is whether its disc reaches into the
@@ -139,14 +146,14 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         s_robot = self.current.progress(pose)
         s_hit, lateral = self.current.locate(point)
         if s_hit < s_robot or abs(lateral) > self.r_robot + self.margin + 2 * self.assumed_r:
-            return
+            return False
         obstacle = next((o for o in self.obstacles if o.near(point, 0.15)), None)
         if obstacle is None:
             obstacle = Obstacle(assumed_radius_m=self.assumed_r)
             self.obstacles.append(obstacle)
         obstacle.add(point, origin)
         if self.mode in ("sweep", "stopped"):
-            return  # looking only: what it finds is acted on when the robot moves on
+            return False  # looking only: what it finds is acted on when the robot moves on
         forward = abs(bearing) <= FORWARD_HALF_ANGLE_RAD
         if self.mode == "detour":
             if forward and distance < self.stop_distance:
@@ -154,20 +161,33 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
                                     f"at ({point[0]:.2f}, {point[1]:.2f})")
             elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
                 self._plan_detour(t, pose, obstacle, motion, keep_side=True)   # wider
+            elif obstacle is self._avoiding and self._beside(lateral, s_hit, s_robot):
+                # An echo of the obstacle being passed, too close beside the detour: wider by what it lacks.
+                short = self.r_robot + self.margin / 2 - abs(lateral)
+                self._plan_detour(t, pose, obstacle, motion, keep_side=True, at_least_m=self._planned_need + short + WIDEN_M)
             elif self._beside(lateral, s_hit, s_robot):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
                 # stop while there is room, rather than wait for it to come dead ahead. What lies
                 # on the track beyond the detour's end is for the next detour, after the rejoin.
                 self._stop(t, pose, f"detour blocked: echo {lateral:+.2f} m beside it, "
                                     f"{s_hit - s_robot:.2f} m along, at ({point[0]:.2f}, {point[1]:.2f})")
-            return
+            return False
         if forward and distance < self.stop_distance:
             self._stop(t, pose, f"obstacle {distance:.2f} m ahead, too close to pass: "
                                 f"at ({point[0]:.2f}, {point[1]:.2f})")
-            return
-        blocking = self._blocking(pose, s_robot)
-        if blocking is not None:
-            self._plan_detour(t, pose, blocking, motion)
+            return False
+        self._plan_for_known(t, pose)
+        return True
+
+    def _plan_for_known(self, t: float, pose, inside_m: float = 0.0) -> bool:
+        """On the track: the nearest known obstacle that reaches the corridor within the safety
+        distance (less inside_m) is avoided. True if one was."""
+        blocking = self._blocking(pose, self.current.progress(pose), inside_m)
+        if blocking is None:
+            return False
+        ref = self.reference(t)
+        self._plan_detour(t, pose, blocking, math.atan2(ref.vy_m_s, ref.vx_m_s))
+        return True
 
     def retrack(self, t: float, pose, path_xy, why: str) -> None:
         """A new track from where the robot stands (a repaired route): the stop is lifted and the

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from host.control.base import wrap_angle
 from host.planner.obstacles import CONE_HALF_TAN, Obstacle
 
@@ -24,21 +26,18 @@ class CorridorQueries:
         echoes reaches far beyond the wall; its points tell a wall beside the path from an
         obstacle on it."""
         corridor = self.r_robot + self.margin / 2
-        for (px, py), (fx, fy) in zip(o.points, o.origins):
-            across = math.hypot(px - fx, py - fy) * CONE_HALF_TAN
-            # A full search: a windowed one would move the index's hint, which progress() keeps at the robot.
-            if abs(self.current.locate((px, py))[1]) - across < corridor:
-                return True
-        return False
+        points, origins = np.asarray(o.points, dtype=float), np.asarray(o.origins, dtype=float)
+        across = np.hypot(*(points - origins).T) * CONE_HALF_TAN
+        return bool(np.any(self.current.distances(points) - across < corridor))
 
-    def _blocking(self, pose, s_robot: float):
+    def _blocking(self, pose, s_robot: float, inside_m: float = 0.0):
         """The nearest known obstacle whose disc, and one of its echoes, reach into the robot's
-        corridor within the safety distance ahead, or None."""
+        corridor within the safety distance (less inside_m) ahead, or None."""
         best = None
         for o in self.obstacles:
             s_o, lat = self.current.locate((o.x_m, o.y_m))
             ahead = s_o - o.radius_m - s_robot
-            if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
+            if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount - inside_m
                     and self._points_reach(o)):
                 if best is None or ahead < best[0]:
                     best = (ahead, o)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -9,17 +10,27 @@ from host.control.base import RefPoint
 
 STEP_M = 0.05
 BLEND_M = 0.3  # a re-planned detour starts where the robot is and joins the new shape over this
+MIN_BLEND_M = 2 * STEP_M  # or over this when the obstacle is closer: nearly a sideways step
+# A robot at its wheels' limit catching up with a reference that stepped J sideways runs about J
+# along the track meanwhile (its wheels split between the two), twice that with its lag.
+CHASE_RUN = 2.0
 
 
 def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_bump: float, n_here: float,
-                   widening: bool, previous=None) -> list[tuple[float, float]]:
+                   widening: bool, previous=None, keep_clear=None,
+                   n_reference: float | None = None, blend_jump: bool = False) -> list[tuple[float, float]]:
     """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
     the rejoin, passing `need_m` beside the obstacle at s_obs.
 
     widening: the detour under way is re-planned wider; its bump keeps the span it would have
     had from s_bump, a safety distance out (squeezed into what is left it would dip before the
     obstacle). previous: the detour under way, kept where it is wider (the next obstacle on the
-    same side); the result then ends where the later of the two does.
+    same side); the result then ends where the later of the two does. keep_clear: (s, n, radius)
+    of the circle the robot's centre must stay out of (the obstacle's disc grown by the robot's
+    radius and part of the margin): the path is kept outside it beyond the blend from the robot
+    (a detour re-planned late, over a short span, would otherwise turn back onto the track across
+    the obstacle's far side). n_reference: the reference's own offset; blend_jump: the robot's
+    wheels are at their limit (both when widening).
     """
     offsets = detour_offsets(s_start, s_end, s_obs, need_m)
     if widening and s_bump < s_start:
@@ -31,15 +42,32 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
         mine, before = np.array(offsets).T, np.array(previous).T
         n = np.maximum(np.interp(grid, *mine, left=0.0, right=0.0), np.interp(grid, *before, left=0.0, right=0.0))
         offsets = list(zip(grid.tolist(), n.tolist()))
+    blend = min(BLEND_M, (s_end - s_start) / 2)
+    # Where the robot's disc would first reach the obstacle's: a blend towards it ends before.
+    step_blend = blend if keep_clear is None else min(blend, max(MIN_BLEND_M, keep_clear[0] - keep_clear[2] - s_start))
     if widening:
-        # From where the robot is beside the track, never inside the wider shape.
+        # From where the robot or its reference is beside the track, whichever is further out,
+        # never back inside the wider shape. Where the shape widened beyond both, a robot whose
+        # wheels are at their limit (blend_jump) is led out over the blend if it would not catch
+        # up before the obstacle's reach: restarted on the shape, its reference would step
+        # sideways and it would cut across towards the obstacle. One with headroom catches up at
+        # once, and is faster for it.
         n_now = max(0.0, n_here)
-        return [(si, max(ni, n_now * _fade((si - s_start) / BLEND_M))) for si, ni in offsets]
-    if abs(n_here) > 0.01:
+        n_from = max(n_now, n_reference if n_reference is not None else n_now)
+        jump = max(0.0, offsets[0][1] - n_from) if blend_jump else 0.0
+        if keep_clear is not None and keep_clear[0] - keep_clear[2] - s_start > CHASE_RUN * jump:
+            jump = 0.0  # caught up well before the obstacle's reach
+        offsets = [(si, max(ni - jump * _fade((si - s_start) / step_blend), n_now * _fade((si - s_start) / BLEND_M)))
+                   for si, ni in offsets]
+    elif abs(n_here) > 0.01:
         # From wherever the robot is (the other side, after a detour of its own).
-        blend = min(BLEND_M, (s_end - s_start) / 2)
-        return [(si, ni + (n_here - ni) * _fade((si - s_start) / blend)) for si, ni in offsets]
-    return offsets
+        offsets = [(si, ni + (n_here - ni) * _fade((si - s_start) / blend)) for si, ni in offsets]
+    if keep_clear is None:
+        return offsets
+    s_obs, n_obs, radius = keep_clear
+    s_from = s_start + step_blend
+    return [(si, max(ni, n_obs + math.sqrt(radius * radius - (si - s_obs) ** 2))
+             if si >= s_from and abs(si - s_obs) < radius else ni) for si, ni in offsets]
 
 
 def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: float = STEP_M):

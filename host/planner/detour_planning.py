@@ -12,6 +12,13 @@ from host.planner.path_geometry import PathIndex
 from host.planner.trajectory import from_path
 
 WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
+# The robot's centre stays out of the obstacle's estimated disc grown by its radius and this part of
+# the margin (the abeam offset keeps all of it, and the estimates' uncertainty): the whole margin
+# lengthens the paper's detours past its 11 s (11.05-11.08 s in two of six nominal runs).
+KEEP_OUT_MARGIN_FRACTION = 0.25
+# Below this rate the reference's clock is slowed by the wheels (governor.py): they have no
+# headroom to catch up with a reference that steps sideways.
+AT_LIMIT_RATE = 0.98
 
 
 @dataclass
@@ -37,7 +44,13 @@ class DetourPlanning:
             ref = self.reference(t)
             motion = math.atan2(ref.vy_m_s, ref.vx_m_s)
             self._heading = pose[2]
+            # Room to rejoin before it: the rejoin plans its own detour (merged, the robot would
+            # stay off the track between the two).
+            s_near = self.track.locate((o.x_m, o.y_m))[0] - o.radius_m
+            room = s_near - self._offsets[-1][0] >= self.r_robot + self.stop_distance
             if self._choose_side(o, motion) == self._side:
+                if room and len(o.points) >= 2:
+                    continue
                 self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
                 return True
             passing = self._avoiding
@@ -51,16 +64,16 @@ class DetourPlanning:
             if len(o.points) < 2 or (passing is not None
                                      and s_here < self.track.locate((passing.x_m, passing.y_m))[0]):
                 continue
-            s_near = self.track.locate((o.x_m, o.y_m))[0] - o.radius_m
-            if s_near - self._offsets[-1][0] < self.r_robot + self.stop_distance:
+            if not room:
                 self._plan_detour(t, pose, o, motion)
                 return True
         return False
 
     def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False,
-                     merge: bool = False) -> None:
+                     merge: bool = False, at_least_m: float = 0.0) -> None:
         """A detour around `obstacle` from where the robot is. keep_side: a widening (or, with
-        merge, the next obstacle on the same side: the detour under way is kept where it is wider)."""
+        merge, the next obstacle on the same side: the detour under way is kept where it is wider).
+        at_least_m: the least offset beside the obstacle."""
         self._heading = pose[2]
         side = self._side if keep_side else self._choose_side(obstacle, motion)
         track = self.track
@@ -80,9 +93,18 @@ class DetourPlanning:
             # An estimate that grew once tends to grow again as the robot closes in: widen by
             # as much again, so the robot is not always one re-plan behind.
             need = max(need + (need - self._planned_need), self._planned_need + WIDEN_M)
+        need = max(need, at_least_m)
+        if need > self.max_offset:
+            self._stop(t, pose, f"detour blocked: round the obstacle at ({obstacle.x_m:.2f}, {obstacle.y_m:.2f}) it "
+                                f"would leave the track by {need:.3f} m, more than avoidance.max_offset_m = "
+                                f"{self.max_offset:g} m")
+            return
         n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
+        keep_clear = (s_obs, side * lat_obs, obstacle.radius_m + self.r_robot + self.margin * KEEP_OUT_MARGIN_FRACTION)
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
-                                 n_here, widening=keep_side, previous=self._offsets if merge else None)
+                                 n_here, widening=keep_side, previous=self._offsets if merge else None,
+                                 keep_clear=keep_clear, n_reference=side * track.locate((ref.x_m, ref.y_m), window=60)[1],
+                                 blend_jump=self.clock_rate < AT_LIMIT_RATE)
         s_end = offsets[-1][0]
         self._offsets = offsets
         grid, lateral = np.array(offsets).T

@@ -22,6 +22,7 @@ class PathIndex:
         # resolution has none (point_at divides by the same).
         self._span = np.diff(np.array(self.s))
         self._hint = 0
+        self._progress_of, self._progress = None, 0.0
 
     @property
     def length_m(self) -> float:
@@ -53,9 +54,21 @@ class PathIndex:
         side = (delta[k, 0] * w[k, 1] - delta[k, 1] * w[k, 0]) / seg
         return float(self._s0[i] + f[k] * seg), (math.copysign(float(d[k]), side) if side else 0.0)
 
+    def distances(self, points) -> np.ndarray:
+        """Each point's distance from the path, the size of locate's offset, for many at once."""
+        w = np.asarray(points, dtype=float).reshape(-1, 1, 2) - self._start[None, :, :]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            f = np.where(self._seg2 > 0, np.clip(np.einsum("psj,sj->ps", w, self._delta) / self._seg2, 0.0, 1.0), 0.0)
+        gap = w - f[..., None] * self._delta[None, :, :]
+        return np.hypot(gap[..., 0], gap[..., 1]).min(axis=1)
+
     def progress(self, p) -> float:
-        """Arc length of the robot's position, searched near the last answer (cheap each cycle)."""
-        return self.locate(p, window=40)[0]
+        """Arc length of the robot's position, searched near the last answer (cheap each cycle;
+        asked several times a cycle for the same pose, answered once)."""
+        key = (float(p[0]), float(p[1]))
+        if key != self._progress_of:
+            self._progress_of, self._progress = key, self.locate(key, window=40)[0]
+        return self._progress
 
     def point_at(self, s: float, n: float):
         """The point at arc length s, shifted n to the left of the path."""

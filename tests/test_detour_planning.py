@@ -1,0 +1,94 @@
+"""The avoidance planner's decisions on synthetic obstacles, and the detour's shape when re-planned late."""
+import math
+
+import numpy as np
+import pytest
+
+from host.control.config import load_controller_config
+from host.planner.avoidance import AvoidancePlanner
+from host.planner.detour import MIN_BLEND_M, detour_lateral, detour_offsets
+from host.planner.obstacles import Obstacle
+from host.robot import load_robot
+
+ROBOT, CFG = load_robot(), load_controller_config()
+TRACK = [(0.1 * i, 0.0) for i in range(41)]  # the paper's 4 m line
+
+
+def planner():
+    return AvoidancePlanner(ROBOT, CFG, TRACK, 0.5, ROBOT.limits.max_accel_m_s2)
+
+
+def seen(x_m, y_m, radius_m, from_x_m):
+    """An obstacle as the forward sonar saw it from (from_x_m, 0): echo points on its near side."""
+    o = Obstacle(assumed_radius_m=radius_m)
+    for dy in (-0.05, 0.0, 0.05):
+        o.add((x_m - radius_m, y_m + dy), (from_x_m, 0.0))
+    return o
+
+
+def test_a_known_obstacle_is_avoided_without_another_echo():
+    # Met after a rejoin, it lies between the cones: every reading is empty, yet it is avoided.
+    p = planner()
+    p.obstacles.append(seen(1.6, 0.1, 0.15, 0.2))
+    pose = (0.7, 0.0, 0.0)  # its near side 0.75 m ahead: within the safety distance
+    for k in range(6):
+        p.update(0.8 + 0.03 * k, pose, k, None, True)
+    assert p.mode == "detour"
+    assert [e.kind for e in p.events] == ["detour"]
+
+
+def test_a_known_obstacle_still_beyond_the_safety_distance_waits():
+    p = planner()
+    p.obstacles.append(seen(2.6, 0.1, 0.15, 0.2))
+    for k in range(6):
+        p.update(0.8 + 0.03 * k, (0.4, 0.0, 0.0), k, None, True)
+    assert p.mode == "track" and not p.events
+
+
+def test_a_detour_wider_than_allowed_is_a_safe_stop_with_its_reason():
+    p = planner()
+    p.obstacles.append(seen(1.6, 0.0, 0.6, 0.2))  # needs 0.6 + 0.234 + 0.1 m beside it
+    for k in range(6):
+        p.update(0.8 + 0.03 * k, (0.4, 0.0, 0.0), k, None, True)
+    assert p.mode == "stopped"
+    assert "max_offset_m" in p.stopped and "blocked" in p.stopped
+
+
+def test_a_late_widening_leads_a_robot_at_its_limit_out_from_where_it_is():
+    # The shape widened beneath the robot: restarted on it, the path would step 0.2 m sideways.
+    args = (1.84, 3.22, 2.6, 0.64, 1.69, 0.0)
+    keep_clear = (2.6, 0.0, 0.25 + 0.234 + 0.025)
+    stepped = detour_lateral(*args, widening=True, keep_clear=keep_clear, n_reference=0.0, blend_jump=False)
+    led = detour_lateral(*args, widening=True, keep_clear=keep_clear, n_reference=0.0, blend_jump=True)
+    assert stepped[0][1] > 0.2
+    assert led[0][1] == 0.0
+    # It is on the wider shape again before the obstacle's reach, at most a blend later.
+    s, n = np.array(led).T
+    s_w, n_w = np.array(stepped).T
+    reach = keep_clear[0] - keep_clear[2]
+    on_shape = s >= args[0] + max(MIN_BLEND_M, min(0.3, reach - args[0]))
+    assert np.allclose(n[on_shape], n_w[on_shape])
+    # From where the robot or its reference is, whichever is further out.
+    led_ref = detour_lateral(*args, widening=True, keep_clear=keep_clear, n_reference=0.05, blend_jump=True)
+    assert led_ref[0][1] == pytest.approx(0.05)
+    # A small step, well before the obstacle's reach, is caught up: the path starts on the shape.
+    early_args = (2.0, 4.2, 3.4, 0.64, 1.9, 0.0)
+    far = (3.4, 0.0, keep_clear[2])
+    early = detour_lateral(*early_args, widening=True, keep_clear=far, n_reference=0.0, blend_jump=True)
+    assert early[0][1] > 0.02
+    assert early == detour_lateral(*early_args, widening=True, keep_clear=far, n_reference=0.0, blend_jump=False)
+
+
+def test_the_path_stays_out_of_the_obstacles_grown_disc_beyond_the_blend():
+    # A short detour, planned late: its descent would cross the far side of the grown disc.
+    s_obs, n_obs, radius = 2.6, 0.034, 0.27 + 0.234 + 0.025
+    plain = detour_offsets(2.33, 3.22, s_obs, 0.69)
+    inside = [(s, n) for s, n in plain if abs(s - s_obs) < radius
+              and n < n_obs + math.sqrt(radius ** 2 - (s - s_obs) ** 2) - 1e-9]
+    assert inside  # the plain shape does cross it
+    kept = detour_lateral(2.33, 3.22, s_obs, 0.69, 2.0, 0.69, widening=True, keep_clear=(s_obs, n_obs, radius),
+                          n_reference=0.69, blend_jump=False)
+    for s, n in kept:
+        if abs(s - s_obs) < radius:
+            assert n >= n_obs + math.sqrt(radius ** 2 - (s - s_obs) ** 2) - 1e-9
+    assert kept[-1][1] == 0.0  # and still rejoins the track
