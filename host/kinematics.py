@@ -210,9 +210,24 @@ class Odometry:
         if self._counts is None:
             self._counts, self._time_s = counts, t_s
             return self._pose
-        # Plain floats: this runs every control cycle, and numpy's per-call cost dominates a 3x3 product.
         mpc = self.meters_per_count
-        t1, t2, t3 = (count_delta(n, o) * mpc for n, o in zip(counts, self._counts))
+        dx, dy, dphi = self._advance(*(count_delta(n, o) * mpc for n, o in zip(counts, self._counts)))
+        self._distance_m += math.hypot(dx, dy)
+        if self._time_s is not None:
+            dt = t_s - self._time_s
+            self._twist = Twist(dx / dt, dy / dt, dphi / dt)
+        self._counts, self._time_s = counts, t_s
+        return self._pose
+
+    def shift(self, counts) -> Pose:
+        """Moves the pose as if each wheel had turned `counts` (fractional) more: its zero, found
+        after the start (host/control/start_offset.py), was that far from the first reading."""
+        mpc = self.meters_per_count
+        self._advance(*(float(c) * mpc for c in counts))
+        return self._pose
+
+    def _advance(self, t1: float, t2: float, t3: float):
+        # Plain floats: this runs every control cycle, and numpy's per-call cost dominates a 3x3 product.
         (a, b, c3), (d, e, f), (g, h, i) = self._inverse_rows
         dx_body, dy_body, dphi = a * t1 + b * t2 + c3 * t3, d * t1 + e * t2 + f * t3, g * t1 + h * t2 + i * t3
         # Rotating by the mid-step heading is second-order accurate when the robot turns while it moves.
@@ -220,12 +235,7 @@ class Odometry:
         c, s = math.cos(mid), math.sin(mid)
         dx, dy = c * dx_body - s * dy_body, s * dx_body + c * dy_body
         self._pose = Pose(self._pose.x_m + dx, self._pose.y_m + dy, self._pose.heading_rad + dphi)
-        self._distance_m += math.hypot(dx, dy)
-        if self._time_s is not None:
-            dt = t_s - self._time_s
-            self._twist = Twist(dx / dt, dy / dt, dphi / dt)
-        self._counts, self._time_s = counts, t_s
-        return self._pose
+        return dx, dy, dphi
 
     @property
     def pose(self) -> Pose:

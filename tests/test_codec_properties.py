@@ -1,5 +1,5 @@
 """Property tests of the pure-Python codec: round trips, and the streaming decoder on arbitrary bytes."""
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from host.protocol import frames as fr
@@ -68,12 +68,16 @@ def test_the_next_valid_frame_is_recovered_after_garbage_and_idle(junk, frame):
 
 
 @given(st.binary(max_size=300), _downlink_frames())
+@example(b"\xa5 ", b"\xa5@\xc4H")
 @settings(max_examples=300)
 def test_garbage_right_before_a_frame_only_hides_it_behind_a_valid_check(junk, frame):
-    # Without idle time a candidate from the garbage may swallow the frame's first bytes; the
-    # re-scan still finds the frame, unless the garbage itself formed a frame that passed a CRC.
+    # Without idle time a candidate from the garbage may swallow the frame's first bytes; once the
+    # line carries on (the filler, which completes any such candidate for its check), the re-scan
+    # finds the frame, unless the garbage itself formed a frame that passed a CRC. (A candidate
+    # longer than what follows it waits for those bytes: hypothesis found junk b"\xa5 " opening a
+    # 7-byte SET candidate before a 4-byte frame.)
     decoder = fr.FrameDecoder(fr.DOWNLINK)
-    got = [fr.encode_frame(f.type, f.seq, f.payload) for f in decoder.feed(junk + frame)]
+    got = [fr.encode_frame(f.type, f.seq, f.payload) for f in decoder.feed(junk + frame + bytes(fr.MAX_FRAME))]
     assert frame in got or len(got) > 0
     if frame not in got:
         assert fr.SYNC in junk

@@ -37,7 +37,7 @@ _RANGES = {
     "pid.kp": (0.0, 100.0, ""), "pid.ki": (0.0, 1000.0, "1/s"), "pid.kd": (0.0, 10.0, "s"),
     "pid.integral_limit": (0.0, 1.0, ""),
     "pdc.decay_rate": (0.0, 100.0, "1/s"),
-    "estimation.learn_noise_s": (0.0, 60.0, "s"),
+    "estimation.learn_noise_s": (0.0, 60.0, "s"), "estimation.start_offset_window_s": (0.0, 5.0, "s"),
     "avoidance.safety_distance_m": (0.1, 3.0, "m"), "avoidance.stop_distance_m": (0.02, 1.0, "m"),
     "avoidance.assumed_radius_m": (0.01, 2.0, "m"), "avoidance.margin_m": (0.0, 1.0, "m"),
     "avoidance.rejoin_m": (0.0, 3.0, "m"), "avoidance.max_offset_m": (0.2, 5.0, "m"),

@@ -57,6 +57,10 @@ class Fapc:
         self._steps = 0
         self._limits = [wheel.top_speeds() for wheel in self.wheels]
 
+    def shift_travel(self, travel_m) -> None:
+        """The measured travel moves by travel_m from now on (a corrected encoder zero)."""
+        self.bank.shift(travel_m)
+
     def _model(self, i: int, v: float):
         return self.wheels[i].blended(v)
 

@@ -20,6 +20,10 @@ class NominalWheelController:
         self.directions = robot.wheels.direction
         self.saturated = False
 
+    def shift_travel(self, travel_m) -> None:
+        """The measured travel moves by travel_m from now on (a corrected encoder zero)."""
+        self.bank.shift(travel_m)
+
     def _model(self, i, v):
         return self.nominal.a, self.nominal.b
 

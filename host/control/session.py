@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from host.control.base import Measurement, RefPoint
 from host.control.delay import DelayEstimate
 from host.control.governor import ReferenceClock
+from host.control.start_offset import StartOffset
 from host.kinematics import Kinematics, Odometry
 from host.link import LinkError
 
@@ -35,6 +36,8 @@ class RunRecord:
     duration_s: float = 0.0
     stopped_by: str = "done"
     planner_us: list = field(default_factory=list)
+    encoder_first_counts: tuple | None = None
+    encoder_zero_counts: tuple | None = None  # each encoder's fitted sub-count zero (start_offset.py)
 
 
 class ControlSession:
@@ -51,6 +54,7 @@ class ControlSession:
                                    robot.link.telemetry_period_s)
         self.emulator = emulator
         self.on_sample, self.on_progress = on_sample, on_progress
+        self.start_offset_window_s = cfg["estimation.start_offset_window_s"]
 
     def run(self) -> RunRecord:
         record = RunRecord(path=self.path)
@@ -71,6 +75,9 @@ class ControlSession:
             raise LinkError(f"no telemetry from {link.name}")
         odometry = Odometry(self.robot, pose=self.origin, counts=first.counts)
         t0 = last = first.t_mcu_s
+        start_offset = StartOffset(self.start_offset_window_s)
+        start_offset.add(0.0, first.counts)
+        zero = (0.0, 0.0, 0.0)  # each encoder's zero less its first reading, in counts, once known
         m = Measurement(0.0, 0.0, tuple(c * mpc for c in first.counts), self.origin, self.delay.initial_s)
         self.controller.reset(m)
         end = self.reference.duration_s + self.settle_s
@@ -85,8 +92,16 @@ class ControlSession:
                 raise LinkError(f"telemetry from {link.name} stopped")
             t = sample.t_mcu_s - t0
             pose = odometry.update(sample.counts, sample.t_mcu_s)
-            m = Measurement(t, sample.t_mcu_s - last, tuple(c * mpc for c in sample.counts), tuple(pose),
-                            self.delay.value(link.stats.latencies_s))
+            if start_offset.add(t, sample.counts):
+                zero = start_offset.shift_counts
+                record.encoder_first_counts = tuple(first.counts)
+                record.encoder_zero_counts = tuple(c + z for c, z in zip(first.counts, zero))
+                pose = odometry.shift([-z for z in zero])
+                shift_travel = getattr(self.controller, "shift_travel", None)
+                if shift_travel is not None:
+                    shift_travel(tuple(-z * mpc for z in zero))
+            m = Measurement(t, sample.t_mcu_s - last, tuple((c - z) * mpc for c, z in zip(sample.counts, zero)),
+                            tuple(pose), self.delay.value(link.stats.latencies_s))
             last = sample.t_mcu_s
             # The reference's own time: it slows where the path asks more than the wheels can give
             # (governor.py); the planner lives on it too, so its detours start where the reference is.

@@ -60,6 +60,13 @@ class WheelBank:
         self.pose = self._integrate(*self.pose, *deltas)
         return [obs.v for obs in self.observers]
 
+    def shift(self, travel_m) -> None:
+        """The measured travel moves by `travel_m` from now on (a corrected zero, start_offset.py):
+        the observers move with it, and the pose takes the change at the next update, as if the
+        wheels had turned that much."""
+        for obs, d in zip(self.observers, travel_m):
+            obs.s += d
+
     def predict(self, t_s: float, horizon_s: float, pose, models):
         """Wheel speeds and odometry pose `horizon_s` after t_s, from the current estimates and
         the commands already sent (a Smith-style predictor with the model given)."""

@@ -1,0 +1,94 @@
+"""The encoders' sub-count zero: fitted to the counts after the start, on synthetic staircases and on the emulator."""
+import math
+import random
+import urllib.parse
+
+import numpy as np
+import pytest
+
+import sim_device
+from host.control.config import load_controller_config
+from host.control.session import ControlSession
+from host.control.start_offset import StartOffset, fitted_zero
+from host.eval.cases import make_controller
+from host.kinematics import Odometry
+from host.link import Link
+from host.planner import trajectory as tr
+from host.robot import load_robot
+
+sim_device.register()
+ROBOT, CFG = load_robot(), load_controller_config()
+
+
+def staircase(phase, jitter, seed, onset_s=0.1, accel_counts_s2=150.0, window_s=0.6, dt=0.015):
+    """Counts of a wheel at rest until onset_s, then accelerating: floor(travel + phase + noise)."""
+    rng = random.Random(seed)
+    t = np.arange(0.0, window_s + dt / 2, dt)
+    travel = 0.5 * accel_counts_s2 * np.maximum(0.0, t - onset_s) ** 2
+    return t, np.floor(travel + phase + np.array([rng.gauss(0.0, jitter) if jitter else 0.0 for _ in t]))
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.5])
+def test_the_fitted_zero_is_the_staircase_midline_at_rest(jitter):
+    # The zero that leaves the counts unbiased once the wheel turns is phase - 1/2; the first
+    # reading is floor(phase + noise): off by up to a count.
+    errors, first_errors = [], []
+    for seed in range(40):
+        phase = random.Random(100 + seed).random()
+        t, counts = staircase(phase, jitter, seed)
+        errors.append(fitted_zero(t, counts) - (phase - 0.5))
+        first_errors.append(counts[0] - (phase - 0.5))
+    rms, first_rms = (float(np.sqrt(np.mean(np.square(e)))) for e in (errors, first_errors))
+    if jitter:
+        assert rms < 0.25 and rms < 0.5 * first_rms
+    else:  # at rest a noiseless encoder reads its floor, whatever the phase: less to gain
+        assert rms < first_rms
+
+
+def test_the_shift_comes_once_after_the_window_and_never_when_off():
+    t, counts = staircase(0.7, 0.5, 1)
+    offset = StartOffset(0.6)
+    ready = [offset.add(ti, (c, c + 5, c - 5)) for ti, c in zip(t, counts)]
+    assert ready.count(True) == 1 and ready[-1]
+    expected = fitted_zero(t, counts) - counts[0]
+    assert 0.05 < abs(expected) < 1.5 and offset.shift_counts == pytest.approx((expected,) * 3)
+    assert all(type(s) is float for s in offset.shift_counts)  # numpy scalars would slow every later step
+    off = StartOffset(0.0)
+    assert not any(off.add(ti, (c, c, c)) for ti, c in zip(t, counts)) and off.shift_counts is None
+
+
+def test_counts_across_the_counters_wrap_give_the_same_zero():
+    t, counts = staircase(0.3, 0.0, 2)
+    plain, wrapped = StartOffset(0.6), StartOffset(0.6)
+    for ti, c in zip(t, counts):
+        plain.add(ti, (c, c, c))
+        wrapped.add(ti, tuple(int(c + 32767 - 2 + 2 ** 16) % 2 ** 16 for _ in range(3)))
+    assert wrapped.shift_counts == pytest.approx(plain.shift_counts)
+
+
+def test_odometry_shift_turns_the_heading_as_the_counts_would():
+    a, b = Odometry(ROBOT, counts=(0, 0, 0)), Odometry(ROBOT, counts=(0, 0, 0))
+    a.update((1, 1, 1), 0.01)
+    b.shift((1.0, 1.0, 1.0))
+    assert b.pose.heading_rad == pytest.approx(a.pose.heading_rad)
+    assert a.pose.heading_rad == pytest.approx(ROBOT.meters_per_count / ROBOT.wheels.center_distance_m, rel=0.01)
+
+
+def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count():
+    # The emulator's encoders read floor(angle + phase + noise): at rest the unbiased zero is
+    # phase - 1/2, which the emulator knows.
+    found_errors, first_errors = [], []
+    for seed in (1, 2, 3, 4):
+        link = Link.open("emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": 0.5}))
+        link.connect()
+        emu = link.port.emulator
+        ideal = [p - 0.5 for p in emu._encoder_phase]  # noqa: SLF001 - the truth, for the comparison only
+        session = ControlSession(link, ROBOT, make_controller("fapc", ROBOT, CFG), tr.line(1.0, 0.3, 0.5), CFG,
+                                 origin=emu.plant.pose, emulator=emu)
+        record = session.run()
+        link.close()
+        found_errors += [z - i for z, i in zip(record.encoder_zero_counts, ideal)]
+        first_errors += [f - i for f, i in zip(record.encoder_first_counts, ideal)]
+    found_rms = math.sqrt(sum(e * e for e in found_errors) / len(found_errors))
+    first_rms = math.sqrt(sum(e * e for e in first_errors) / len(first_errors))
+    assert found_rms < 0.3 and found_rms < 0.6 * first_rms, (found_rms, first_rms)
