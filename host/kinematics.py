@@ -221,7 +221,8 @@ class Odometry:
 
     def shift(self, counts) -> Pose:
         """Moves the pose as if each wheel had turned `counts` (fractional) more: its zero, found
-        after the start (host/control/start_offset.py), was that far from the first reading."""
+        after the start (host/control/start_offset.py), was that far from the first reading. The
+        shift is turned by the heading now rather than at the start: under a millimetre apart."""
         mpc = self.meters_per_count
         self._advance(*(float(c) * mpc for c in counts))
         return self._pose

@@ -37,6 +37,18 @@ def test_a_known_obstacle_is_avoided_without_another_echo():
     assert [e.kind for e in p.events] == ["detour"]
 
 
+def test_without_an_echo_a_known_obstacle_is_avoided_a_ping_cycle_inside_the_safety_distance():
+    # The safety distance is counted from the sonar ring: 0.70 + 0.175 m. An echo ahead acts at
+    # once; without one the planner waits a ping cycle (0.09 m at 0.5 m/s) more.
+    p = planner()
+    reach = p.safety + p.mount
+    p.obstacles.append(seen(1.6, 0.1, 0.15, 0.2))
+    near_side = 1.6 - p.obstacles[0].radius_m
+    for k, ahead in enumerate((reach - 0.03, reach - p._ping_cycle_m - 0.01)):
+        p.update(0.8 + 0.03 * k, (near_side - ahead, 0.0, 0.0), k, None, True)
+        assert p.mode == ("track" if k == 0 else "detour"), (k, ahead)
+
+
 def test_a_known_obstacle_still_beyond_the_safety_distance_waits():
     p = planner()
     p.obstacles.append(seen(2.6, 0.1, 0.15, 0.2))
@@ -92,3 +104,19 @@ def test_the_path_stays_out_of_the_obstacles_grown_disc_beyond_the_blend():
         if abs(s - s_obs) < radius:
             assert n >= n_obs + math.sqrt(radius ** 2 - (s - s_obs) ** 2) - 1e-9
     assert kept[-1][1] == 0.0  # and still rejoins the track
+
+
+def test_on_a_dense_track_the_detour_starts_where_the_robot_is():
+    # A cloud route has a point every 2 cm: a search near a stale hint would find the robot 60
+    # segments from the start, not where it is.
+    dense = [(0.02 * i, 0.0) for i in range(201)]
+    p = AvoidancePlanner(ROBOT, CFG, dense, 0.5, ROBOT.limits.max_accel_m_s2)
+    p.obstacles.append(seen(2.9, 0.0, 0.15, 1.0))
+    x = 0.0
+    while p.mode == "track" and x < 2.5:
+        x += 0.015
+        p.update(x / 0.5, (x, 0.0, 0.0), int(x / 0.015) % 6, None, True)
+    assert p.mode == "detour" and x > 1.9
+    # From the robot or its reference, whichever is further back (here the reference, by 0.13 m).
+    assert abs(p._offsets[0][0] - min(x, p.track.locate((p.reference(x / 0.5).x_m, 0.0))[0])) < 0.02
+

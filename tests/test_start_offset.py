@@ -59,11 +59,34 @@ def test_the_shift_comes_once_after_the_window_and_never_when_off():
 
 def test_counts_across_the_counters_wrap_give_the_same_zero():
     t, counts = staircase(0.3, 0.0, 2)
+    assert counts[-1] - counts[0] > 3  # so that the wrapped counts do cross the wrap
     plain, wrapped = StartOffset(0.6), StartOffset(0.6)
     for ti, c in zip(t, counts):
         plain.add(ti, (c, c, c))
-        wrapped.add(ti, tuple(int(c + 32767 - 2 + 2 ** 16) % 2 ** 16 for _ in range(3)))
+        # Counts arrive signed (messages.py): near the wrap they jump from 32767 to -32768.
+        wrapped.add(ti, tuple(((int(c) + 32765 + 0x8000) & 0xFFFF) - 0x8000 for _ in range(3)))
     assert wrapped.shift_counts == pytest.approx(plain.shift_counts)
+
+
+@pytest.mark.parametrize("controller", ["pid", "fapc"])  # the odometry's pose; the observers' own
+def test_with_the_fitted_zero_the_heading_is_nearer_the_truth(controller):
+    # The sign and the wiring of the shift: the heading's mean error over the run against the
+    # emulator's, with the zero fitted and with the first reading as the zero (6 seeds).
+    def heading_error_rms(window_s):
+        cfg = type(CFG)({**CFG.values, "estimation.start_offset_window_s": window_s}, "test")
+        errors = []
+        for seed in (1, 2, 3, 4, 5, 6):
+            link = Link.open("emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": 0.5}))
+            link.connect()
+            emu = link.port.emulator
+            record = ControlSession(link, ROBOT, make_controller(controller, ROBOT, cfg), tr.line(1.5, 0.3, 0.5),
+                                    cfg, origin=emu.plant.pose, emulator=emu).run()
+            link.close()
+            rows = [r for r in record.rows if r["t_s"] > 1.0]
+            errors.append(sum(r["heading_rad"] - r["true_heading_rad"] for r in rows) / len(rows))
+        return math.sqrt(sum(e * e for e in errors) / len(errors))
+
+    assert heading_error_rms(0.6) < 0.6 * heading_error_rms(0.0)
 
 
 def test_odometry_shift_turns_the_heading_as_the_counts_would():

@@ -83,6 +83,15 @@ class CloudRoute:
         return getattr(self.planner, name)
 
     @property
+    def clock_rate(self) -> float:
+        return self.planner.clock_rate
+
+    @clock_rate.setter
+    def clock_rate(self, rate: float) -> None:
+        # Set by the session each cycle; the planner's detours read it (its wheels at their limit).
+        self.planner.clock_rate = rate
+
+    @property
     def stopped(self) -> str | None:
         """The stop's reason once it stands: not while the robot looks round or waits for a repair."""
         if self._waiting_since is not None or self._repairable():

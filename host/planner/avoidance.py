@@ -107,6 +107,9 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
             self.events.append(AvoidanceEvent(t, "swept", dict(obstacles=len(self.obstacles))))
         if self.stopped and not self.sweeping(t):
             return
+        # The track's windowed searches (detour planning) look near the last answer: kept with
+        # the robot, or on a dense track the first detour would start where the search began.
+        self.track.progress(pose)
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             self.mode = "track"
             self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))
@@ -128,10 +131,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
     def _take_echo(self, t: float, pose, sonar_sensor: int, distance: float) -> bool:
         """An echo ahead joins an obstacle; on a detour it may widen or block it, on the track
         stop the robot or start a detour. True if it looked for a known obstacle to avoid."""
-        ref = self.reference(t)
-        motion = math.atan2(ref.vy_m_s, ref.vx_m_s) if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02 else None
-        if motion is None:
-            motion = self._motion_at_rest  # sweeping at rest: the way it is about to go, or was going
+        motion = self._motion(t)
         if motion is None:
             return False
         bearing = wrap_angle(pose[2] + self.sensors[sonar_sensor] - motion)
@@ -181,13 +181,20 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
 
     def _plan_for_known(self, t: float, pose, inside_m: float = 0.0) -> bool:
         """On the track: the nearest known obstacle that reaches the corridor within the safety
-        distance (less inside_m) is avoided. True if one was."""
+        distance (less inside_m) is avoided. True if a detour (or a stop) was planned."""
         blocking = self._blocking(pose, self.current.progress(pose), inside_m)
-        if blocking is None:
+        motion = self._motion(t)
+        if blocking is None or motion is None:
             return False
+        self._plan_detour(t, pose, blocking, motion)
+        return self.mode != "track"
+
+    def _motion(self, t: float) -> float | None:
+        """The direction of motion: the reference's, or at rest the way it is about to go (or was going)."""
         ref = self.reference(t)
-        self._plan_detour(t, pose, blocking, math.atan2(ref.vy_m_s, ref.vx_m_s))
-        return True
+        if math.hypot(ref.vx_m_s, ref.vy_m_s) > 0.02:
+            return math.atan2(ref.vy_m_s, ref.vx_m_s)
+        return self._motion_at_rest
 
     def retrack(self, t: float, pose, path_xy, why: str) -> None:
         """A new track from where the robot stands (a repaired route): the stop is lifted and the

@@ -25,6 +25,8 @@ class CorridorQueries:
         path followed now, given where across its cone it came from. The disc fitted to a wall's
         echoes reaches far beyond the wall; its points tell a wall beside the path from an
         obstacle on it."""
+        if not o.points:
+            return False
         corridor = self.r_robot + self.margin / 2
         points, origins = np.asarray(o.points, dtype=float), np.asarray(o.origins, dtype=float)
         across = np.hypot(*(points - origins).T) * CONE_HALF_TAN

@@ -35,8 +35,9 @@ class DetourPlanning:
     def _next_obstacle(self, t: float, pose) -> bool:
         """On a detour, at each reading: a known obstacle other than the one being passed that
         reaches into the detour's corridor is dealt with now, whether or not it echoes again.
-        On the same side it joins the detour under way; on the other side, when the rejoin would
-        leave too little room before it, a detour of its own starts from here. True if re-planned."""
+        With room to start a detour after the rejoin, it waits for the rejoin; without, on the
+        same side it joins the detour under way, on the other a detour of its own starts from
+        here. True if re-planned."""
         s_robot = self.current.progress(pose)
         for o in self.obstacles:
             if any(o is p for p in self._planned_for) or not self._reaches(o, s_robot):
