@@ -145,7 +145,10 @@ def test_cloud_side_adaptation_on_gain_0_6_moves_toward_the_true_gain(service, t
     assert cloud["adaptation"]["batches"] >= 5 and cloud["adaptation"]["failures"] == 0
     assert cloud["adaptation"]["dropped"] == 0 and cloud["adaptation"]["version"] >= 3
     # The blended b the robot used at the end, at each wheel's running speed: from 1.0 toward 0.6.
-    assert all(0.45 <= r <= 0.8 for r in cloud["effective_b"]["robot"]), cloud["effective_b"]
+    # Paced to the wall clock, the batches land at other moments of each run: over nine runs the
+    # wheels ended at 0.55-0.80 and their mean at 0.61-0.69.
+    b = cloud["effective_b"]["robot"]
+    assert all(0.45 <= r <= 0.85 for r in b) and 0.5 <= sum(b) / 3 <= 0.75, cloud["effective_b"]
     assert out["rms_xtrack_cm"] < 2.5 and out["collisions"] == 0
     loop = cloud["loop"]
     assert loop["paced"] and loop["skipped_samples"] == 0 and 14.0 <= loop["period_ms"]["median"] <= 16.0

@@ -120,3 +120,19 @@ def test_on_a_dense_track_the_detour_starts_where_the_robot_is():
     # From the robot or its reference, whichever is further back (here the reference, by 0.13 m).
     assert abs(p._offsets[0][0] - min(x, p.track.locate((p.reference(x / 0.5).x_m, 0.0))[0])) < 0.02
 
+
+
+def test_where_the_grown_disc_holds_the_path_up_the_rejoin_moves_on():
+    # Held up by the circle to just before its rejoin, the path would drop steeply onto the track,
+    # which the robot overshoots; with track left, the rejoin moves on and the drop is gentler.
+    # The obstacle late in the bump, as when a widening comes once the robot is near it.
+    s_obs, n_obs, radius = 2.9, 0.034, 0.27 + 0.234 + 0.025
+    args = (2.0, s_obs + 0.27 + 0.35, s_obs, 0.69, 1.5, 0.69)
+    kw = dict(widening=True, keep_clear=(s_obs, n_obs, radius), n_reference=0.69, blend_jump=False)
+    held, moved = detour_lateral(*args, **kw), detour_lateral(*args, **kw, s_end_max=4.0)
+    steepest = [max(abs(b[1] - a[1]) / (b[0] - a[0]) for a, b in zip(p, p[1:]) if a[0] > s_obs) for p in (held, moved)]
+    assert moved[-1][0] > held[-1][0] and moved[-1][1] == 0.0
+    assert steepest[1] < 0.8 * steepest[0]
+    for s, n in moved:  # still outside the circle
+        if abs(s - s_obs) < radius and s > 2.0 + 0.3:
+            assert n >= n_obs + math.sqrt(radius ** 2 - (s - s_obs) ** 2) - 1e-9

@@ -14,11 +14,14 @@ MIN_BLEND_M = 2 * STEP_M  # or over this when the obstacle is closer: nearly a s
 # A robot at its wheels' limit catching up with a reference that stepped J sideways runs about J
 # along the track meanwhile (its wheels split between the two), twice that with its lag.
 CHASE_RUN = 2.0
+LIFT_OK_M = 0.02  # the circle may lift the path past the obstacle this much before the rejoin moves on
+EXTEND_STEP_M, MAX_EXTEND_M = 0.1, 0.3
 
 
 def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_bump: float, n_here: float,
                    widening: bool, previous=None, keep_clear=None,
-                   n_reference: float | None = None, blend_jump: bool = False) -> list[tuple[float, float]]:
+                   n_reference: float | None = None, blend_jump: bool = False,
+                   s_end_max: float | None = None) -> list[tuple[float, float]]:
     """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
     the rejoin, passing `need_m` beside the obstacle at s_obs.
 
@@ -30,8 +33,23 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     radius and part of the margin): the path is kept outside it beyond the blend from the robot
     (a detour re-planned late, over a short span, would otherwise turn back onto the track across
     the obstacle's far side). n_reference: the reference's own offset; blend_jump: the robot's
-    wheels are at their limit (both when widening).
+    wheels are at their limit (both when widening). s_end_max: the rejoin may move this far on
+    where the circle would hold the path up to just before it (a steep drop onto the track,
+    which the robot overshoots).
     """
+    args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump)
+    offsets, lift = _lateral(s_end, *args)
+    extend = 0.0
+    while lift > LIFT_OK_M and s_end_max is not None and s_end + extend + EXTEND_STEP_M <= s_end_max \
+            and extend < MAX_EXTEND_M:
+        extend += EXTEND_STEP_M
+        offsets, lift = _lateral(s_end + extend, *args)
+    return offsets
+
+
+def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,
+             blend_jump):
+    """detour_lateral for one rejoin point, and how far the circle lifted the path past the obstacle."""
     offsets = detour_offsets(s_start, s_end, s_obs, need_m)
     if widening and s_bump < s_start:
         wide = detour_offsets(s_bump, s_end, s_obs, need_m)
@@ -63,11 +81,19 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
         # From wherever the robot is (the other side, after a detour of its own).
         offsets = [(si, ni + (n_here - ni) * _fade((si - s_start) / blend)) for si, ni in offsets]
     if keep_clear is None:
-        return offsets
-    s_obs, n_obs, radius = keep_clear
+        return offsets, 0.0
+    s_circle, n_obs, radius = keep_clear
     s_from = s_start + step_blend
-    return [(si, max(ni, n_obs + math.sqrt(radius * radius - (si - s_obs) ** 2))
-             if si >= s_from and abs(si - s_obs) < radius else ni) for si, ni in offsets]
+    kept, lift = [], 0.0
+    for si, ni in offsets:
+        if si >= s_from and abs(si - s_circle) < radius:
+            out = n_obs + math.sqrt(radius * radius - (si - s_circle) ** 2)
+            if out > ni:
+                if si > s_circle:
+                    lift = max(lift, out - ni)
+                ni = out
+        kept.append((si, ni))
+    return kept, lift
 
 
 def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: float = STEP_M):

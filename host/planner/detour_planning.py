@@ -105,7 +105,7 @@ class DetourPlanning:
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
                                  n_here, widening=keep_side, previous=self._offsets if merge else None,
                                  keep_clear=keep_clear, n_reference=side * track.locate((ref.x_m, ref.y_m), window=60)[1],
-                                 blend_jump=self.clock_rate < AT_LIMIT_RATE)
+                                 blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m)
         s_end = offsets[-1][0]
         self._offsets = offsets
         grid, lateral = np.array(offsets).T
