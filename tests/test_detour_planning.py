@@ -136,3 +136,16 @@ def test_where_the_grown_disc_holds_the_path_up_the_rejoin_moves_on():
     for s, n in moved:  # still outside the circle
         if abs(s - s_obs) < radius and s > 2.0 + 0.3:
             assert n >= n_obs + math.sqrt(radius ** 2 - (s - s_obs) ** 2) - 1e-9
+
+
+def test_a_slalom_from_beside_an_obstacle_crosses_over_only_beyond_it():
+    # Passing an obstacle on one side, the robot meets the next on that side: the detour to the
+    # other side starts beside the first, and its rise would cut across the first's far side.
+    s_p, n_p, radius = 1.43, 0.11, 0.26 + 0.234 + 0.05   # the one being passed, in the new frame
+    args = (1.77, 3.35, 2.7, 0.47, 2.0, -0.28)
+    free = detour_lateral(*args, widening=False)
+    kept = detour_lateral(*args, widening=False, keep_below=(s_p, n_p, radius))
+    def inside(path):
+        return [s for s, n in path if abs(s - s_p) < radius and n > n_p - math.sqrt(radius ** 2 - (s - s_p) ** 2) + 1e-9]
+    assert inside(free) and not inside(kept)
+    assert kept[-1] == free[-1] and all(k[1] <= f[1] for k, f in zip(kept, free))  # only ever further from it

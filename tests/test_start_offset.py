@@ -10,6 +10,8 @@ import sim_device
 from host.control.config import load_controller_config
 from host.control.session import ControlSession
 from host.control.start_offset import StartOffset, fitted_zero
+
+ONSETS = np.arange(0.0, 0.305, 0.01)
 from host.eval.cases import make_controller
 from host.kinematics import Odometry
 from host.link import Link
@@ -36,7 +38,7 @@ def test_the_fitted_zero_is_the_staircase_midline_at_rest(jitter):
     for seed in range(40):
         phase = random.Random(100 + seed).random()
         t, counts = staircase(phase, jitter, seed)
-        errors.append(fitted_zero(t, counts) - (phase - 0.5))
+        errors.append(fitted_zero(t, counts, ONSETS) - (phase - 0.5))
         first_errors.append(counts[0] - (phase - 0.5))
     rms, first_rms = (float(np.sqrt(np.mean(np.square(e)))) for e in (errors, first_errors))
     if jitter:
@@ -46,15 +48,36 @@ def test_the_fitted_zero_is_the_staircase_midline_at_rest(jitter):
 
 
 def test_the_shift_comes_once_after_the_window_and_never_when_off():
-    t, counts = staircase(0.7, 0.5, 1)
-    offset = StartOffset(0.6)
+    t, counts = staircase(0.7, 0.5, 1, window_s=1.0)
+    offset = StartOffset(0.4)
     ready = [offset.add(ti, (c, c + 5, c - 5)) for ti, c in zip(t, counts)]
-    assert ready.count(True) == 1 and ready[-1]
-    expected = fitted_zero(t, counts) - counts[0]
-    assert 0.05 < abs(expected) < 1.5 and offset.shift_counts == pytest.approx((expected,) * 3)
+    assert ready.count(True) == 1
+    moved = next(ti for ti, c in zip(t, counts) if abs(c - counts[0]) >= 3)
+    assert t[ready.index(True)] == pytest.approx(moved + 0.4, abs=0.016)
+    assert 0.05 < abs(offset.shift_counts[0]) < 1.5 and offset.shift_counts == pytest.approx((offset.shift_counts[0],) * 3)
     assert all(type(s) is float for s in offset.shift_counts)  # numpy scalars would slow every later step
     off = StartOffset(0.0)
     assert not any(off.add(ti, (c, c, c)) for ti, c in zip(t, counts)) and off.shift_counts is None
+
+
+def test_a_long_wait_at_rest_before_moving_off_finds_the_same_zero():
+    # A robot that stands for seconds first (a route being planned): only the time around its
+    # moving off is kept, and the zero comes out as after a prompt start.
+    errors = {}
+    for wait_s in (0.06, 3.0):
+        e = []
+        for seed in range(30):
+            phase = random.Random(200 + seed).random()
+            t, counts = staircase(phase, 0.5, seed, onset_s=wait_s, window_s=wait_s + 0.7)
+            offset = StartOffset(0.4)
+            for ti, c in zip(t, counts):
+                if offset.add(ti, (c, c, c)):
+                    break
+            assert offset.done
+            e.append(counts[0] + offset.shift_counts[0] - (phase - 0.5))
+        errors[wait_s] = float(np.sqrt(np.mean(np.square(e))))
+    assert errors[3.0] < 0.3 and errors[0.06] < 0.3, errors
+    assert len(offset._t) < 1.3 / 0.015  # noqa: SLF001 - bounded: not the 3 s at rest
 
 
 def test_counts_across_the_counters_wrap_give_the_same_zero():

@@ -21,7 +21,7 @@ EXTEND_STEP_M, MAX_EXTEND_M = 0.1, 0.3
 def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_bump: float, n_here: float,
                    widening: bool, previous=None, keep_clear=None,
                    n_reference: float | None = None, blend_jump: bool = False,
-                   s_end_max: float | None = None) -> list[tuple[float, float]]:
+                   s_end_max: float | None = None, keep_below=None) -> list[tuple[float, float]]:
     """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
     the rejoin, passing `need_m` beside the obstacle at s_obs.
 
@@ -35,7 +35,9 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     the obstacle's far side). n_reference: the reference's own offset; blend_jump: the robot's
     wheels are at their limit (both when widening). s_end_max: the rejoin may move this far on
     where the circle would hold the path up to just before it (a steep drop onto the track,
-    which the robot overshoots).
+    which the robot overshoots). keep_below: (s, n, radius) of a circle the path must pass on the
+    near side of, the obstacle being passed when a slalom starts beside it (in this detour's
+    frame it lies towards the side, and the path may cross over only beyond it).
     """
     args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump)
     offsets, lift = _lateral(s_end, *args)
@@ -44,7 +46,11 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
             and extend < MAX_EXTEND_M:
         extend += EXTEND_STEP_M
         offsets, lift = _lateral(s_end + extend, *args)
-    return offsets
+    if keep_below is None:
+        return offsets
+    s_c, n_c, radius = keep_below
+    return [(si, min(ni, n_c - math.sqrt(radius * radius - (si - s_c) ** 2)) if abs(si - s_c) < radius else ni)
+            for si, ni in offsets]
 
 
 def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,

@@ -102,10 +102,18 @@ class DetourPlanning:
             return
         n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
         keep_clear = (s_obs, side * lat_obs, obstacle.radius_m + self.r_robot + self.margin * KEEP_OUT_MARGIN_FRACTION)
+        passing = self._avoiding
+        keep_below = None
+        if passing is not None and passing is not obstacle and side != self._side and self.mode == "detour":
+            # A slalom from beside the obstacle being passed: the path crosses over only beyond it.
+            s_p, lat_p = track.locate((passing.x_m, passing.y_m))
+            # Its echoes stop the robot within half the margin (_beside): the path keeps outside that.
+            keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2)
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
                                  n_here, widening=keep_side, previous=self._offsets if merge else None,
                                  keep_clear=keep_clear, n_reference=side * track.locate((ref.x_m, ref.y_m), window=60)[1],
-                                 blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m)
+                                 blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
+                                 keep_below=keep_below)
         s_end = offsets[-1][0]
         self._offsets = offsets
         grid, lateral = np.array(offsets).T
