@@ -178,6 +178,18 @@ def count_delta(new_count: int, old_count: int) -> int:
     return ((int(new_count) - int(old_count) + HALF_COUNT_WRAP) % COUNT_WRAP) - HALF_COUNT_WRAP
 
 
+def world_step(inverse_rows, heading_rad: float, t1: float, t2: float, t3: float):
+    """The world-frame displacement (dx, dy, dphi) of three wheel travels (m) through J(0)^-1's rows,
+    from the heading `heading_rad`. Plain floats: this runs every control cycle, and numpy's
+    per-call cost dominates a 3x3 product."""
+    (a, b, c3), (d, e, f), (g, h, i) = inverse_rows
+    dx_body, dy_body, dphi = a * t1 + b * t2 + c3 * t3, d * t1 + e * t2 + f * t3, g * t1 + h * t2 + i * t3
+    # Rotating by the mid-step heading is second-order accurate when the robot turns while it moves.
+    mid = heading_rad + dphi / 2.0
+    c, s = math.cos(mid), math.sin(mid)
+    return c * dx_body - s * dy_body, s * dx_body + c * dy_body, dphi
+
+
 class Odometry:
     """World-frame pose from cumulative encoder counts and MCU timestamps.
 
@@ -228,13 +240,7 @@ class Odometry:
         return self._pose
 
     def _advance(self, t1: float, t2: float, t3: float):
-        # Plain floats: this runs every control cycle, and numpy's per-call cost dominates a 3x3 product.
-        (a, b, c3), (d, e, f), (g, h, i) = self._inverse_rows
-        dx_body, dy_body, dphi = a * t1 + b * t2 + c3 * t3, d * t1 + e * t2 + f * t3, g * t1 + h * t2 + i * t3
-        # Rotating by the mid-step heading is second-order accurate when the robot turns while it moves.
-        mid = self._pose.heading_rad + dphi / 2.0
-        c, s = math.cos(mid), math.sin(mid)
-        dx, dy = c * dx_body - s * dy_body, s * dx_body + c * dy_body
+        dx, dy, dphi = world_step(self._inverse_rows, self._pose.heading_rad, t1, t2, t3)
         self._pose = Pose(self._pose.x_m + dx, self._pose.y_m + dy, self._pose.heading_rad + dphi)
         return dx, dy, dphi
 

@@ -55,6 +55,9 @@ class CloudTuned:
         self.inner.reset(m)
         self.t_prev = m.t_s
 
+    def shift_travel(self, travel_m) -> None:
+        self.inner.shift_travel(travel_m)
+
     def step(self, m, reference):
         if self.gains_source is not None and self.gains_from_cloud_at_s is None:
             answer = self.gains_source.result

@@ -47,6 +47,10 @@ class Controller(Protocol):
 
     def step(self, m: Measurement, reference: ReferenceFn) -> Command: ...
 
+    def shift_travel(self, travel_m) -> None:
+        """The measured travel moves by travel_m from now on (the encoders' zero, found after the
+        start: host/control/start_offset.py)."""
+
 
 def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi

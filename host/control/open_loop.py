@@ -22,6 +22,9 @@ class OpenLoopController:
     def reset(self, m: Measurement) -> None:
         pass
 
+    def shift_travel(self, travel_m) -> None:
+        pass  # it reads no travel
+
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:
         ref = reference(m.t_s)
         c, s = math.cos(ref.heading_rad), math.sin(ref.heading_rad)

@@ -97,9 +97,7 @@ class ControlSession:
                 record.encoder_first_counts = tuple(first.counts)
                 record.encoder_zero_counts = tuple(c + z for c, z in zip(first.counts, zero))
                 pose = odometry.shift([-z for z in zero])
-                shift_travel = getattr(self.controller, "shift_travel", None)
-                if shift_travel is not None:
-                    shift_travel(tuple(-z * mpc for z in zero))
+                self.controller.shift_travel(tuple(-z * mpc for z in zero))
             m = Measurement(t, sample.t_mcu_s - last, tuple((c - z) * mpc for c, z in zip(sample.counts, zero)),
                             tuple(pose), self.delay.value(link.stats.latencies_s))
             last = sample.t_mcu_s

@@ -10,6 +10,7 @@ import math
 
 from host.control.delay import InputHistory
 from host.control.observer import WheelObserver
+from host.kinematics import world_step
 
 
 class WheelBank:
@@ -31,13 +32,8 @@ class WheelBank:
         self._travel = [obs.s for obs in self.observers]
 
     def _integrate(self, x, y, phi, t1, t2, t3):
-        (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = self.inverse
-        dxb = a11 * t1 + a12 * t2 + a13 * t3
-        dyb = a21 * t1 + a22 * t2 + a23 * t3
-        dphi = a31 * t1 + a32 * t2 + a33 * t3
-        mid = phi + dphi / 2.0
-        c, s = math.cos(mid), math.sin(mid)
-        return x + c * dxb - s * dyb, y + s * dxb + c * dyb, phi + dphi
+        dx, dy, dphi = world_step(self.inverse, phi, t1, t2, t3)
+        return x + dx, y + dy, phi + dphi
 
     def update(self, t_s: float, travel_m, models) -> list[float]:
         """Propagates each observer to t_s through the commands that were acting, then corrects

@@ -182,7 +182,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
     def _plan_for_known(self, t: float, pose, inside_m: float = 0.0) -> bool:
         """On the track: the nearest known obstacle that reaches the corridor within the safety
         distance (less inside_m) is avoided. True if a detour (or a stop) was planned."""
-        blocking = self._blocking(pose, self.current.progress(pose), inside_m)
+        blocking = self._blocking(self.current.progress(pose), inside_m)
         motion = self._motion(t)
         if blocking is None or motion is None:
             return False

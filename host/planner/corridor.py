@@ -15,10 +15,17 @@ class CorridorQueries:
 
     def _reaches(self, o: Obstacle, s_robot: float) -> bool:
         """Whether the obstacle's disc reaches into the corridor of the path followed now, ahead."""
+        return self._ahead_in_corridor(o, s_robot) is not None
+
+    def _ahead_in_corridor(self, o: Obstacle, s_robot: float, inside_m: float = 0.0) -> float | None:
+        """How far ahead the obstacle's near side is, if its disc, and one of its echoes, reach
+        into the corridor of the path followed now within the safety distance (less inside_m)."""
         s_o, lat = self.current.locate((o.x_m, o.y_m))
         ahead = s_o - o.radius_m - s_robot
-        return (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount
-                and self._points_reach(o))
+        if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount - inside_m
+                and self._points_reach(o)):
+            return ahead
+        return None
 
     def _points_reach(self, o: Obstacle) -> bool:
         """Whether an echo of the obstacle may lie in the corridor the robot's disc sweeps along the
@@ -32,17 +39,14 @@ class CorridorQueries:
         across = np.hypot(*(points - origins).T) * CONE_HALF_TAN
         return bool(np.any(self.current.distances(points) - across < corridor))
 
-    def _blocking(self, pose, s_robot: float, inside_m: float = 0.0):
-        """The nearest known obstacle whose disc, and one of its echoes, reach into the robot's
-        corridor within the safety distance (less inside_m) ahead, or None."""
+    def _blocking(self, s_robot: float, inside_m: float = 0.0):
+        """The nearest known obstacle that reaches into the robot's corridor within the safety
+        distance (less inside_m) ahead, or None."""
         best = None
         for o in self.obstacles:
-            s_o, lat = self.current.locate((o.x_m, o.y_m))
-            ahead = s_o - o.radius_m - s_robot
-            if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount - inside_m
-                    and self._points_reach(o)):
-                if best is None or ahead < best[0]:
-                    best = (ahead, o)
+            ahead = self._ahead_in_corridor(o, s_robot, inside_m)
+            if ahead is not None and (best is None or ahead < best[0]):
+                best = (ahead, o)
         return None if best is None else best[1]
 
     # ---- detours and stops ---------------------------------------------------------------
