@@ -35,8 +35,8 @@ def test_while_saturated_the_reference_model_follows_what_the_wheel_can_do():
     v, dt, r = 0.0, 0.015, 1.5 * NOMINAL.v_max_m_s
     worst, saturated = 0.0, False
     for _ in range(200):
-        wheel.reference_step(dt)
-        wheel.adapt(dt, v, applied if _ else 0.0)
+        wheel.reference_advance([(dt, wheel.model_input())])  # no link delay: the input acts at once
+        wheel.adapt(dt, v, applied if _ else 0.0, wheel.r_prev)
         worst = max(worst, abs(wheel.e))
         wanted = wheel.control(dt, v, r, saturated)
         sent, linear, saturated = actuate([wanted], [wheel.d_hat])

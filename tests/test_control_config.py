@@ -36,6 +36,8 @@ def test_the_shipped_config_loads():
     ("lyapunov", "q", -1.0, "lyapunov.q = -1 is out of range"),
     ("pid", "kp", None, "pid.kp is missing"),
     ("prediction", "enabled", "yes", "prediction.enabled = 'yes' must be true or false"),
+    ("adaptation", "residual_weight_s", -0.1, "adaptation.residual_weight_s = -0.1 is out of range"),
+    ("estimation", "bias_noise_m_s3", None, "estimation.bias_noise_m_s3 is missing"),
 ])
 def test_bad_values_are_refused_with_one_line(table, key, value, expect):
     data = variant(table, key, value)

@@ -7,7 +7,8 @@ from pathlib import Path
 
 from host.commands import CliError
 
-DEFAULT_DISTURBANCES = "none,gain-40%,gain+40%,dead-zone-15%,delay-60ms,encoder-noise,wheel-slip,combined-40%,combined+40%"
+DEFAULT_DISTURBANCES = ("none,gain-40%,gain+40%,dead-zone-15%,delay-60ms,encoder-noise,wheel-slip,combined-40%,combined+40%,"
+                        "no-slip-40%,no-slip+40%")
 
 
 def add_parser(subparsers):
@@ -92,7 +93,7 @@ def run(args) -> int:
     print(f"\nmean of seeds 1-{args.seeds}; cross-track error is the distance of the ground-truth position from the "
           "reference path; time is when the robot settled within 3 cm of the end (or the run's length).")
     print("\nFAPC against the best baseline (RMS cross-track):")
-    for line in ratio_lines(rows, [d for d in disturbances if d.startswith("combined")] or disturbances):
+    for line in ratio_lines(rows, [d for d in disturbances if d.startswith(("combined", "no-slip"))] or disturbances):
         print("  " + line)
     plots = []
     for d in disturbances:

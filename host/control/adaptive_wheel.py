@@ -34,6 +34,7 @@ class AdaptiveSettings:
     centers: tuple[float, ...]
     leakage: float = 0.0  # sigma-modification rate toward the nominal model, 1/s
     error_dead_band: float = 0.0  # |e| below this (m/s) is noise: no adaptation
+    residual_weight: float = 0.0  # kappa: the observer's acceleration residual against P e in (18)
 
 
 TOP_SPEED_CAP = 2.0  # times the no-load speed: the top speed reported when the model never settles
@@ -97,25 +98,34 @@ class AdaptiveWheel:
             out.append(v_max * _first_root(balance, edges))
         return out[0], out[1]
 
-    def reference_step(self, dt: float) -> None:
-        """(13) discretised exactly over the irregular interval, r held (zero-order hold). The
-        command saturation took away drives the model too (a modified reference model, Karason
-        and Annaswamy 1994): e then measures the parameter error alone, and adaptation can go on
-        while a wheel is saturated, which is when a weak motor shows itself."""
-        r = self.r_prev + self.s.tau_m_s * self._b_control * self.excess
-        self.v_m = r + (self.v_m - r) * math.exp(-dt / self.s.tau_m_s)
+    def model_input(self) -> float:
+        """The reference model's input from the last control: r, plus what saturation took away
+        (a modified reference model, Karason and Annaswamy 1994): e then measures the parameter
+        error alone, and adaptation can go on while a wheel is saturated, which is when a weak
+        motor shows itself."""
+        return self.r_prev + self.s.tau_m_s * self._b_control * self.excess
 
-    def adapt(self, dt: float, v: float, u_applied: float) -> None:
-        """(18) at the sample t_k, with the command that was acting on the motor then."""
+    def reference_advance(self, pieces) -> None:
+        """(13) discretised exactly over (duration, input) pieces of held input. The caller gives
+        the inputs at the times their commands act on the motor (the sample plus the link's
+        delay), so that v_m at t_k answers the same commands as the measured speed does."""
+        for dt, r in pieces:
+            self.v_m = r + (self.v_m - r) * math.exp(-dt / self.s.tau_m_s)
+
+    def adapt(self, dt: float, v: float, u_applied: float, r_acting: float, residual: float = 0.0) -> None:
+        """(18) at the sample t_k, with the command and the reference that were acting then."""
         s = self.s
         self.e = e = v - self.v_m
-        excited = abs(self.r_prev) >= s.min_excitation * self.nominal.v_max_m_s and abs(u_applied) > 1e-6
+        excited = abs(r_acting) >= s.min_excitation * self.nominal.v_max_m_s and abs(u_applied) > 1e-6
         if not excited:
             return
         # Robust form of (18): an error inside the dead band (encoder noise, quantisation) drives
         # nothing, and sigma-modification pulls every estimate gently back to the nominal model,
         # so noise and the loop's delay cannot make them drift (Ioannou and Sun, ch. 8).
         pe = s.p * (e - math.copysign(s.error_dead_band, e)) if abs(e) > s.error_dead_band else 0.0
+        # Composite adaptation (Slotine and Li): the observer's acceleration bias is the model's
+        # prediction error, there even while the feedback holds e small.
+        pe += s.residual_weight * residual
         h = self._h(v)
         nominal, leak = self.nominal, s.leakage
         for w, rule in zip(h, self.rules):

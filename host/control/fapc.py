@@ -1,8 +1,10 @@
 """The fuzzy adaptive predictive controller (FAPC): outer kinematic loop over three adaptive wheel loops.
 
 One step at sample t_k (docs/control.md maps each line to the paper):
- 1. observers: wheel speeds at t_k from the quantised travel, with the adapted model;
- 2. per wheel: reference model (13) to t_k, adaptive laws (18) with the command acting at t_k;
+ 1. observers: wheel speeds at t_k from the quantised travel, with the adapted model, and the
+    acceleration bias that model leaves (its prediction error);
+ 2. per wheel: reference model (13) to t_k, its inputs taken from when their commands act;
+    adaptive laws (18) with the command acting at t_k, driven by e and that bias (composite);
  3. prediction: wheel speeds and pose at t_k + H, H the measured sample-to-actuation delay,
     through the adapted model and the commands already on their way; the reference is taken
     at t_k + H as well;
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 from host.control.adaptive_wheel import AdaptiveSettings, AdaptiveWheel
 from host.control.base import Command, Measurement, ReferenceFn
+from host.control.delay import InputHistory
 from host.control.lyapunov import lyapunov_p
 from host.control.outer_loop import OuterLoop
 from host.control.wheel_bank import WheelBank
@@ -33,7 +36,8 @@ def adaptive_settings(cfg, nominal: WheelModel) -> AdaptiveSettings:
         b_max=cfg["adaptation.b_max_fraction"] * nominal.b, a_max=cfg["adaptation.a_max_fraction"] * abs(nominal.a),
         d_max=cfg["adaptation.dead_zone_max_steps"] / nominal.span_steps, ke=cfg["feedback.ke"], ki=cfg["feedback.ki"],
         min_excitation=cfg["adaptation.min_excitation_fraction"], centers=cfg.fuzzy_centers,
-        leakage=cfg["adaptation.leakage"], error_dead_band=cfg["adaptation.error_dead_band_m_s"])
+        leakage=cfg["adaptation.leakage"], error_dead_band=cfg["adaptation.error_dead_band_m_s"],
+        residual_weight=cfg["adaptation.residual_weight_s"] * p)
 
 
 class Fapc:
@@ -49,13 +53,16 @@ class Fapc:
                                                 "gamma_d": 0.0})
         self.wheels = [AdaptiveWheel(self.nominal, self.settings) for _ in range(3)]
         self.bank = WheelBank(robot.meters_per_count, self.kin.body_jacobian_inverse,
-                              learn_noise_s=cfg["estimation.learn_noise_s"])
+                              learn_noise_s=cfg["estimation.learn_noise_s"],
+                              bias_noise_m_s3=cfg["estimation.bias_noise_m_s3"])
         self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
         self.predict = predict and cfg["prediction.enabled"]
         self.directions = robot.wheels.direction
         self.saturated = False
         self._steps = 0
         self._limits = [wheel.top_speeds() for wheel in self.wheels]
+        self.model_inputs = InputHistory()  # each wheel's reference-model input, when it acts
+        self._t_prev = 0.0
 
     def shift_travel(self, travel_m) -> None:
         """The measured travel moves by travel_m from now on (a corrected encoder zero)."""
@@ -67,13 +74,17 @@ class Fapc:
     def reset(self, m: Measurement) -> None:
         self.bank.reset(m.t_s, m.travel_m, m.pose)
         self.outer.reset()
+        self._t_prev = m.t_s
 
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:
         v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
         applied = self.bank.history.at(m.t_s)
+        pieces = [(t1 - t0, r) for t0, t1, r in self.model_inputs.segments(self._t_prev, m.t_s) if t1 > t0]
+        acting = self.model_inputs.at(m.t_s)
+        self._t_prev = m.t_s
         for i, wheel in enumerate(self.wheels):
-            wheel.reference_step(m.dt_s)
-            wheel.adapt(m.dt_s, v_hat[i], applied[i])
+            wheel.reference_advance([(dt, r[i]) for dt, r in pieces])
+            wheel.adapt(m.dt_s, v_hat[i], applied[i], acting[i], self.bank.observers[i].w)
         # Saturation handling: the twist is scaled so that each wheel stays within what it can give
         # as adapted, so it keeps its direction; the reference's clock slows to the same limits.
         # The estimates move over seconds: their top speeds are worked out every few samples.
@@ -95,6 +106,7 @@ class Fapc:
         for wheel, u, lin in zip(self.wheels, wanted, linear):
             wheel.excess = lin - u
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
+        self.model_inputs.add(m.t_s + m.delay_s, tuple(wheel.model_input() for wheel in self.wheels))
         self.saturated = saturated
         targets = targets_from_commands(commands, self.nominal, self.directions)
         info = dict(v_hat=v_hat, v_ref=v_ref, v_pred=v_pred, e=[w.e for w in self.wheels],

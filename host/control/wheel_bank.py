@@ -15,9 +15,10 @@ from host.kinematics import world_step
 
 class WheelBank:
     def __init__(self, meters_per_count: float, jacobian_inverse, encoder_noise_counts: float = 0.0,
-                 accel_noise_m_s2: float = 0.3, quantisation_scale: float = 1.0, learn_noise_s: float = 0.0):
+                 accel_noise_m_s2: float = 0.3, quantisation_scale: float = 1.0, learn_noise_s: float = 0.0,
+                 bias_noise_m_s3: float = 0.0):
         self.observers = [WheelObserver(meters_per_count, accel_noise_m_s2, encoder_noise_counts, quantisation_scale,
-                                        learn_noise_s) for _ in range(3)]
+                                        learn_noise_s, bias_noise_m_s3) for _ in range(3)]
         self.history = InputHistory()
         self.inverse = tuple(tuple(float(v) for v in row) for row in jacobian_inverse)
         self.t_prev: float | None = None
@@ -67,6 +68,7 @@ class WheelBank:
         """Wheel speeds and odometry pose `horizon_s` after t_s, from the current estimates and
         the commands already sent (a Smith-style predictor with the model given)."""
         v = [obs.v for obs in self.observers]
+        bias = [obs.w for obs in self.observers]
         x, y, phi = pose
         if horizon_s <= 0.0:
             return v, (x, y, phi)
@@ -77,13 +79,14 @@ class WheelBank:
             travel = []
             for i in range(3):
                 a, b = models(i, v[i])
+                drive = b * u[i] + bias[i]
                 if a < -1e-9:
                     e = math.exp(a * dt)
-                    v_ss = -b * u[i] / a
+                    v_ss = -drive / a
                     travel.append(v_ss * dt + (v[i] - v_ss) * (e - 1.0) / a)
                     v[i] = v_ss + (v[i] - v_ss) * e
                 else:
-                    travel.append(v[i] * dt + 0.5 * b * u[i] * dt * dt)
-                    v[i] += b * u[i] * dt
+                    travel.append(v[i] * dt + 0.5 * drive * dt * dt)
+                    v[i] += drive * dt
             x, y, phi = self._integrate(x, y, phi, *travel)
         return v, (x, y, phi)

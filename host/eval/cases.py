@@ -50,6 +50,9 @@ DISTURBANCES = {d.name: d for d in [
     Disturbance("wheel-slip", _SLIP),
     Disturbance("combined-40%", {"gain": 0.6, **_DEAD_ZONE, **_DELAY, **_NOISE, **_SLIP}),
     Disturbance("combined+40%", {"gain": 1.4, **_DEAD_ZONE, **_DELAY, **_NOISE, **_SLIP}),
+    # The same without the slip, which no encoder sees (docs/control.md): what a controller can do.
+    Disturbance("no-slip-40%", {"gain": 0.6, **_DEAD_ZONE, **_DELAY, **_NOISE}),
+    Disturbance("no-slip+40%", {"gain": 1.4, **_DEAD_ZONE, **_DELAY, **_NOISE}),
 ]}
 
 CONTROLLERS = ("fapc", "pid", "pdc", "open")
