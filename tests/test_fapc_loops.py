@@ -18,7 +18,7 @@ def test_with_60_ms_each_way_the_figure_eight_is_tracked_as_without():
     """The reference model answers the commands when they act (sample plus delay), as the measured
     speed does; with the model's input taken when it was computed, v_m ran ahead of the wheels by
     the round trip, and the feedback on e fought a delay that the prediction had already covered
-    (0.44 cm here, against 0.16 without the delay)."""
+    (0.43 cm here, against 0.16 without the delay; now 0.18 and 0.14)."""
     assert _rms_cm("fapc", "figure8", "delay-60ms") < 1.5 * _rms_cm("fapc", "figure8", "none")
 
 
