@@ -6,7 +6,9 @@ With e = v - v_m and the applied command u, the error obeys
     de/dt = a_m e + sum_i h_i [(a - a_hat_i) v + (b - b_hat_i) u] + b (d_hat - d) sign(u),
 so V = P e^2 + sum_i [(a - a_hat_i)^2 / gamma_a + (b - b_hat_i)^2 / gamma_b] + b (d - d_hat)^2 / gamma_d
 decreases under the laws below (docs/control.md); projection keeps every estimate in a box, so
-they are bounded by construction.
+they are bounded by construction. The laws are driven by P e + kappa w, w the wheel observer's
+estimate of the bracketed mismatch (composite adaptation): where w equals it, dV/dt gains
+-2 kappa w^2.
 """
 from __future__ import annotations
 
