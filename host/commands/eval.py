@@ -7,9 +7,6 @@ from pathlib import Path
 
 from host.commands import CliError
 
-DEFAULT_DISTURBANCES = ("none,gain-40%,gain+40%,dead-zone-15%,delay-60ms,encoder-noise,wheel-slip,combined-40%,combined+40%,"
-                        "no-slip-40%,no-slip+40%")
-
 
 def add_parser(subparsers):
     from host.eval.cases import CONTROLLERS, DISTURBANCES, SCENARIOS
@@ -22,7 +19,7 @@ def add_parser(subparsers):
     parser.add_argument("--controllers", default=",".join(CONTROLLERS),
                         help=f"comma-separated (default {','.join(CONTROLLERS)}; also fapc-nopredict, fapc-noadapt)")
     parser.add_argument("--scenarios", default=",".join(SCENARIOS), help=f"comma-separated of {', '.join(SCENARIOS)}")
-    parser.add_argument("--disturbances", default=DEFAULT_DISTURBANCES,
+    parser.add_argument("--disturbances", default=",".join(DISTURBANCES),
                         help=f"comma-separated of {', '.join(DISTURBANCES)}".replace("%", "%%"))
     parser.add_argument("--seeds", type=int, default=3, help="runs per case, seeds 1..N (default 3)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")

@@ -62,7 +62,6 @@ class Fapc:
         self._steps = 0
         self._limits = [wheel.top_speeds() for wheel in self.wheels]
         self.model_inputs = InputHistory()  # each wheel's reference-model input, when it acts
-        self._t_prev = 0.0
 
     def shift_travel(self, travel_m) -> None:
         """The measured travel moves by travel_m from now on (a corrected encoder zero)."""
@@ -74,14 +73,13 @@ class Fapc:
     def reset(self, m: Measurement) -> None:
         self.bank.reset(m.t_s, m.travel_m, m.pose)
         self.outer.reset()
-        self._t_prev = m.t_s
 
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:
+        # The reference models go over the same interval as the observers, from their last sample.
+        pieces = [(t1 - t0, r) for t0, t1, r in self.model_inputs.segments(self.bank.t_prev, m.t_s) if t1 > t0]
         v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
         applied = self.bank.history.at(m.t_s)
-        pieces = [(t1 - t0, r) for t0, t1, r in self.model_inputs.segments(self._t_prev, m.t_s) if t1 > t0]
         acting = self.model_inputs.at(m.t_s)
-        self._t_prev = m.t_s
         for i, wheel in enumerate(self.wheels):
             wheel.reference_advance([(dt, r[i]) for dt, r in pieces])
             wheel.adapt(m.dt_s, v_hat[i], applied[i], acting[i], self.bank.observers[i].w)

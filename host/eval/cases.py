@@ -39,6 +39,7 @@ _DEAD_ZONE = {"dead_zone_steps": 19}
 _DELAY = {"latency_ms": 60, "jitter_ms": 20 / 3}
 _NOISE = {"encoder_noise": 0.5}
 _SLIP = {"slip_fraction": 0.03}
+_ALL_BUT_SLIP = {**_DEAD_ZONE, **_DELAY, **_NOISE}
 
 DISTURBANCES = {d.name: d for d in [
     Disturbance("none", {}),
@@ -48,11 +49,11 @@ DISTURBANCES = {d.name: d for d in [
     Disturbance("delay-60ms", _DELAY),
     Disturbance("encoder-noise", _NOISE),
     Disturbance("wheel-slip", _SLIP),
-    Disturbance("combined-40%", {"gain": 0.6, **_DEAD_ZONE, **_DELAY, **_NOISE, **_SLIP}),
-    Disturbance("combined+40%", {"gain": 1.4, **_DEAD_ZONE, **_DELAY, **_NOISE, **_SLIP}),
+    Disturbance("combined-40%", {"gain": 0.6, **_ALL_BUT_SLIP, **_SLIP}),
+    Disturbance("combined+40%", {"gain": 1.4, **_ALL_BUT_SLIP, **_SLIP}),
     # The same without the slip, which no encoder sees (docs/control.md): what a controller can do.
-    Disturbance("no-slip-40%", {"gain": 0.6, **_DEAD_ZONE, **_DELAY, **_NOISE}),
-    Disturbance("no-slip+40%", {"gain": 1.4, **_DEAD_ZONE, **_DELAY, **_NOISE}),
+    Disturbance("no-slip-40%", {"gain": 0.6, **_ALL_BUT_SLIP}),
+    Disturbance("no-slip+40%", {"gain": 1.4, **_ALL_BUT_SLIP}),
 ]}
 
 CONTROLLERS = ("fapc", "pid", "pdc", "open")
