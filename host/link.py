@@ -116,6 +116,9 @@ class Link:
     def set_period(self, period_ms: int) -> int:
         return self._write(msg.encode_set_period(self._seq, period_ms))
 
+    def set_sonar_order(self, order) -> int:
+        return self._write(msg.encode_sonar_order(self._seq, order))
+
     # ---- receiving -----------------------------------------------------------------------
     def poll(self) -> list:
         """Reads what the port has; returns Samples, Identify and stats dicts in arrival order."""

@@ -28,7 +28,7 @@ class FirmwareParams:
     sonar_no_echo_us: int = 18500
     sonar_angles_deg: tuple = (0, 60, 120, 180, 240, 300)
     wheel_angles_deg: tuple = (30, 270, 150)
-    firmware_version: tuple = (1, 0, 0)
+    firmware_version: tuple = (1, 1, 0)
     build_id: int = 0
 
     @property
@@ -92,13 +92,19 @@ class FirmwareModel:
         self._ping: _Ping | None = None
         self._last_trigger: float | None = None
         self._next_ping_at = 0.0
-        self._next_sensor = 0
+        self._sonar_order = tuple(range(len(params.sonar_angles_deg)))[:msg.SONAR_ORDER_SLOTS]
+        self._sonar_slot = 0
         self._sonar_counter = 0
         self._sonar_word = msg.SONAR_NO_SENSOR << 9
 
     @property
     def holding(self) -> bool:
         return not self._armed
+
+    @property
+    def sonar_order(self) -> tuple[int, ...]:
+        """The sensors pinged in turn (SONAR_ORDER; at boot all of them)."""
+        return self._sonar_order
 
     # ---- downlink ------------------------------------------------------------------------
     def receive(self, now: float, data: bytes) -> None:
@@ -113,6 +119,12 @@ class FirmwareModel:
         if t == fr.Type.SET_PERIOD and p[0] != 0 and p[0] < self.params.min_period_ms:
             self.stats.bad_commands += 1
             return
+        order = None
+        if t == fr.Type.SONAR_ORDER:
+            order = msg.decode_sonar_order(p, len(self.params.sonar_angles_deg))
+            if order is None:
+                self.stats.bad_commands += 1
+                return
         if self._seen_command:
             self.stats.lost_commands += (frame.seq - self._ack_seq - 1) & 0x0F
         self._seen_command = True
@@ -133,6 +145,8 @@ class FirmwareModel:
         elif t == fr.Type.SET_PERIOD:
             self.period_ms = p[0]
             self._next_tick = now + self.period_ms / 1000.0
+        elif t == fr.Type.SONAR_ORDER:
+            self._sonar_order, self._sonar_slot = order, 0
 
     # ---- what is due ---------------------------------------------------------------------
     def next_event(self, now: float) -> float:
@@ -185,8 +199,8 @@ class FirmwareModel:
 
     def _start_ping(self, now: float) -> None:
         p = self.params
-        sensor = self._next_sensor
-        self._next_sensor = (sensor + 1) % len(p.sonar_angles_deg)
+        sensor = self._sonar_order[self._sonar_slot]
+        self._sonar_slot = (self._sonar_slot + 1) % len(self._sonar_order)
         self._last_trigger = now
         rise = now + p.sonar_trigger_us * 1e-6 + p.sonar_holdoff_s
         distance_m = self._sonar_range_m(sensor)

@@ -58,7 +58,9 @@ def _outcome_is_safe(r) -> None:
     assert r["arrived"] or r["stopped"], r["events"]  # an arrival, or a safe stop with its reason
 
 
-@pytest.mark.parametrize("seed", range(1, 13))
+# 179 touched with the sonars pinged in turn: the second obstacle stayed in the blind gap at 30
+# degrees for the whole return from the first detour (docs/avoidance.md).
+@pytest.mark.parametrize("seed", [*range(1, 13), 74, 179])
 def test_seeded_random_obstacles_never_collide(seed, tmp_path):
     r = avoidance_run(random_world(tmp_path, seed), seed, False, ROBOT, CFG)
     _outcome_is_safe(r)
@@ -66,8 +68,10 @@ def test_seeded_random_obstacles_never_collide(seed, tmp_path):
 
 
 # 28, 34, 43 and 74 touched before: an obstacle known but no longer echoing after a rejoin, a late
-# widening the weak motor could not follow, a detour turning back across the obstacle's far side.
-@pytest.mark.parametrize("seed", [*range(1, 7), 28, 34, 43, 74])
+# widening the weak motor could not follow, a detour turning back across the obstacle's far side;
+# 90 and 160 a detour merged around a single far echo; 180 an obstacle left alone beside the one
+# being passed; 115 and 197 late sightings with the sonars pinged in turn.
+@pytest.mark.parametrize("seed", [*range(1, 7), 28, 34, 43, 74, 90, 115, 160, 180, 197])
 def test_seeded_random_obstacles_under_the_combined_disturbances_never_collide(seed, tmp_path):
     _outcome_is_safe(avoidance_run(random_world(tmp_path, seed), seed, True, ROBOT, CFG))
 

@@ -62,7 +62,7 @@ def test_info_reports_identity_and_statistics():
     result = kiwi("info", "--port", "emu://empty?seed=1", "--json")
     assert result.returncode == 0, result.stderr
     report = json.loads(result.stdout)
-    assert report["protocol"] == 1 and report["telemetry_period_ms"] == 15
+    assert report["protocol"] == 2 and report["telemetry_period_ms"] == 15
     assert report["measured_period_ms"] == pytest.approx(15.0, abs=0.1)
     assert report["mcu"]["frames_ok"] >= 2
     assert report["holding"] is True

@@ -149,3 +149,15 @@ def test_a_slalom_from_beside_an_obstacle_crosses_over_only_beyond_it():
         return [s for s, n in path if abs(s - s_p) < radius and n > n_p - math.sqrt(radius ** 2 - (s - s_p) ** 2) + 1e-9]
     assert inside(free) and not inside(kept)
     assert kept[-1] == free[-1] and all(k[1] <= f[1] for k, f in zip(kept, free))  # only ever further from it
+
+
+def test_a_far_echo_across_its_cone_is_explained_by_the_obstacle_it_came_from():
+    o = Obstacle(assumed_radius_m=0.15)
+    o.add((1.85, 0.0), (0.0, 0.0))  # centre fitted at (2.0, 0.0)
+    aside = (1.85 * math.cos(math.radians(8)), 1.85 * math.sin(math.radians(8)))
+    assert not o.near(aside, 0.15)        # 0.31 m from the centre: too far to join by distance
+    assert o.explains(aside, (0.0, 0.0), 0.15)  # but its range and cone fit the disc
+    short = (1.5 * math.cos(math.radians(8)), 1.5 * math.sin(math.radians(8)))
+    assert not o.explains(short, (0.0, 0.0), 0.15)   # nearer than the disc's near side
+    wide = (1.85 * math.cos(math.radians(15)), 1.85 * math.sin(math.radians(15)))
+    assert not o.explains(wide, (0.0, 0.0), 0.15)    # the disc lies outside that cone

@@ -153,3 +153,28 @@ def test_safety_stop_timings_of_the_two_models_agree():
     print(f"silence -> neutral: python {py * 1e3:.2f} ms, image {avr * 1e3:.2f} ms "
           f"(expected gap {EXTRA_ACTUATION_S * 1e3:.2f} ms)")
     assert abs((avr - py) - EXTRA_ACTUATION_S) < 1e-3
+
+
+def test_sonars_ping_in_the_order_sent_and_a_bad_order_is_refused(device):
+    link = Link.open(device.url("empty", seed=1))
+    try:
+        link.connect()
+        link.set_sonar_order((0, 7))  # sensor 7 of 0-5: refused, the order stays
+        link.set_sonar_order((2, 3, 2, 1))
+        seen = []
+        while len(seen) < 14:
+            sample = link.next_sample(0.5)
+            assert sample is not None
+            if sample.new_sonar:
+                seen.append(sample.sonar.sensor)
+        link.request_stats()
+        stats = link.wait_for(dict, 1.0)
+    finally:
+        link.close()
+    assert stats["bad_commands"] == 1
+    # The boot order goes on while the commands travel (two frames at 9600 baud, plus the link's
+    # latency) and its ping under way finishes; then the order, repeated.
+    want = [2, 3, 2, 1, 2, 3, 2, 1]
+    starts = [i for i in range(len(seen) - 7) if seen[i:i + 8] == want]
+    assert starts and starts[0] <= 4, seen
+    assert seen[:starts[0]] == list(range(starts[0])), seen

@@ -39,7 +39,7 @@ def run():
 def test_identify_handshake_through_the_unmodified_host(run):
     ident = run.ident
     assert ident.protocol_version == fr.PROTOCOL_VERSION
-    assert ident.firmware_version == (1, 0, 0)
+    assert ident.firmware_version == (1, 1, 0)
     assert ident.telemetry_period_ms == 15 and ident.command_timeout_ms == 250 and ident.link_baud == 9600
     assert ident.sonar_angles_deg == (0, 60, 120, 180, 240, 300) and ident.wheel_angles_deg == (30, 270, 150)
     assert ident.reset_cause_names() == ["power-on"]

@@ -109,7 +109,7 @@ def test_a_protocol_version_it_does_not_speak_is_refused():
             return len(data)
 
     link = Link(Answering(b""), "fake")
-    with pytest.raises(LinkError, match="speaks protocol version 7; this host speaks version 1"):
+    with pytest.raises(LinkError, match="speaks protocol version 7; this host speaks version 2"):
         link.connect(timeout_s=0.1)
 
 

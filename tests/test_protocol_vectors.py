@@ -4,6 +4,7 @@ import pathlib
 import pytest
 
 from host.protocol import frames as fr
+from host.protocol import messages as msg
 from host.protocol import raw
 
 VECTORS = pathlib.Path(__file__).parent / "vectors" / "protocol.txt"
@@ -31,6 +32,7 @@ def _counters(text):
 def test_the_file_has_every_kind():
     assert len(_rows("crc8")) >= 1 and len(_rows("crc16")) >= 1
     assert len(_rows("frames")) >= 20 and len(_rows("raw")) >= 5
+    assert len(_rows("sonar_order")) >= 6
 
 
 @pytest.mark.parametrize("row", _rows("crc8") + _rows("crc16"), ids=lambda r: r[0])
@@ -79,3 +81,12 @@ def test_vector_file_is_what_the_generator_writes(tmp_path, monkeypatch):
     monkeypatch.setattr(module, "OUT", tmp_path / "protocol.txt")
     module.main()
     assert (tmp_path / "protocol.txt").read_text() == VECTORS.read_text()
+
+
+@pytest.mark.parametrize("row", _rows("sonar_order"), ids=lambda r: r[0])
+def test_sonar_orders_read_as_the_firmware_reads_them(row):
+    name, payload, want = row
+    order = None if want == "refused" else tuple(int(s) for s in want.split())
+    assert msg.decode_sonar_order(_hex(payload), 6) == order
+    if order is not None and len(order) < msg.SONAR_ORDER_SLOTS:
+        assert msg.sonar_order_payload(order) == _hex(payload)

@@ -1,6 +1,6 @@
 """Avoidance on seeded random obstacle placements near a straight track: prints each trial's outcome.
 
-Usage: python tools/avoidance_trials.py [--trials 12] [--disturbed]
+Usage: python tools/avoidance_trials.py [--trials 12] [--first 1] [--disturbed]
 Each trial: 1-3 circles of radius 0.10-0.20 m within 0.25 m of the line 0 -> 4 m; FAPC with
 avoidance at 0.5 m/s (host/eval/avoidance_runs.py). Reports collisions, minimum clearance,
 arrival or the stop's reason.
@@ -23,13 +23,14 @@ from host.robot import load_robot  # noqa: E402
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=12)
+    parser.add_argument("--first", type=int, default=1, help="the first world's seed (201: worlds 201-400 with --trials 200)")
     parser.add_argument("--disturbed", action="store_true")
     args = parser.parse_args(argv)
     sim_device.register()
     robot, cfg = load_robot(), load_controller_config()
     bad = arrived = 0
     with tempfile.TemporaryDirectory() as tmp:
-        for seed in range(1, args.trials + 1):
+        for seed in range(args.first, args.first + args.trials):
             r = avoidance_run(random_world(pathlib.Path(tmp), seed), seed, args.disturbed, robot, cfg)
             ok = r["collisions"] == 0 and (r["arrived"] or r["stopped"])
             bad += not ok

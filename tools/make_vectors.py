@@ -72,6 +72,8 @@ def main():
     frame_case(lines, "stats_request", down, msg.encode_stats(6), [(T.STATS, 6, b"")])
     frame_case(lines, "set_period_15", down, msg.encode_set_period(7, 15), [(T.SET_PERIOD, 7, b"\x0f")])
     frame_case(lines, "set_period_off", down, msg.encode_set_period(8, 0), [(T.SET_PERIOD, 8, b"\x00")])
+    frame_case(lines, "sonar_order_forward", down, msg.encode_sonar_order(10, (0, 1, 0, 5)),
+               [(T.SONAR_ORDER, 10, b"\x10\x50\xff\xff")])
     frame_case(lines, "sync_value_in_payload", down, msg.encode_set(9, (0xA5, 0xA5, 0xA5)), [(T.SET, 9, b"\xa5\xa5\xa5")])
     # Several in a row.
     b2b = set0 + stop + msg.encode_report(2)
@@ -114,7 +116,7 @@ def main():
     frame_case(lines, "state_boot", up, fr.encode_frame(T.STATE, 0, boot.to_payload()), [(T.STATE, 0, boot.to_payload())])
     no_echo = msg.State(0xFFFF, 15, 0, (-32768, 0, 1), msg.SonarReading(5, None, True, 15))
     frame_case(lines, "state_no_echo", up, fr.encode_frame(T.STATE, 15, no_echo.to_payload()), [(T.STATE, 15, no_echo.to_payload())])
-    ident = msg.Identify((1, 0, 0), 1, 0xDEADBEEF, 15, 250, 9600, (0, 60, 120, 180, 240, 300), (30, 270, 150), 0x08, 30, 5)
+    ident = msg.Identify((1, 1, 0), 2, 0xDEADBEEF, 15, 250, 9600, (0, 60, 120, 180, 240, 300), (30, 270, 150), 0x08, 30, 5)
     frame_case(lines, "identify_reply", up, fr.encode_frame(T.IDENTIFY, 1, ident.to_payload()), [(T.IDENTIFY, 1, ident.to_payload())])
     stats = msg.encode_stats_payload({name: i * 257 for i, name in enumerate(msg.STATS_FIELDS)})
     frame_case(lines, "stats_reply", up, fr.encode_frame(T.STATS, 2, stats), [(T.STATS, 2, stats)])
@@ -122,6 +124,20 @@ def main():
     bad_state[6] ^= 0x10
     frame_case(lines, "state_corrupted_then_state", up, bytes(bad_state) + sframe, [(T.STATE, 3, state.to_payload())], crc=1)
     frame_case(lines, "downlink_type_on_uplink", up, set0 + sframe, [(T.STATE, 3, state.to_payload())], bad=1)
+
+    # SONAR_ORDER payloads as the MCU reads them (6 sensors): the order, or "refused".
+    def order_case(name, payload, want):
+        assert msg.decode_sonar_order(payload, 6) == want, name
+        lines.append(f"sonar_order | {name} | {hexs(payload)} | {' '.join(map(str, want)) if want else 'refused'}")
+
+    order_case("forward_0", msg.sonar_order_payload((0, 1, 0, 5)), (0, 1, 0, 5))
+    order_case("all_six", msg.sonar_order_payload(range(6)), tuple(range(6)))
+    order_case("eight_slots", bytes((0x10, 0x32, 0x54, 0x10)), (0, 1, 2, 3, 4, 5, 0, 1))
+    order_case("one_sensor", bytes((0xF3, 0xFF, 0xFF, 0xFF)), (3,))
+    order_case("empty", bytes((0xFF, 0xFF, 0xFF, 0xFF)), None)
+    order_case("sensor_6", bytes((0x60, 0xFF, 0xFF, 0xFF)), None)
+    order_case("sensor_after_end", bytes((0xF0, 0xF1, 0xFF, 0xFF)), None)
+    order_case("sensor_14", bytes((0xFE, 0xFF, 0xFF, 0xFF)), None)
 
     # The paper's raw 4-byte packets.
     def raw_case(name, data, packets, bad_modes=0, bad_targets=0):

@@ -33,6 +33,7 @@ def main(argv=None):
     print(f"{'frame':<28}{'dir':>5}{'bytes':>7}{'ms':>8}")
     rows = [("SET / SET_REPORT (mode 2/3)", DOWNLINK, Type.SET), ("REPORT (mode 1)", DOWNLINK, Type.REPORT),
             ("STOP", DOWNLINK, Type.STOP), ("SET_PERIOD", DOWNLINK, Type.SET_PERIOD),
+            ("SONAR_ORDER", DOWNLINK, Type.SONAR_ORDER),
             ("IDENTIFY request", DOWNLINK, Type.IDENTIFY), ("STATE (telemetry)", UPLINK, Type.STATE),
             ("IDENTIFY reply", UPLINK, Type.IDENTIFY), ("STATS reply", UPLINK, Type.STATS)]
     for name, direction, type_ in rows:

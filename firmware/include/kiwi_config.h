@@ -5,7 +5,7 @@
 // Each setting may be overridden from the build flags (platformio.ini build_flags, -D NAME=VALUE).
 
 #define KIWI_FIRMWARE_VERSION_MAJOR 1
-#define KIWI_FIRMWARE_VERSION_MINOR 0
+#define KIWI_FIRMWARE_VERSION_MINOR 1
 #define KIWI_FIRMWARE_VERSION_PATCH 0
 
 // Build identifier reported by IDENTIFY; the Makefile passes the short git hash as a number.

@@ -6,7 +6,7 @@ namespace kiwi {
 namespace proto {
 
 const uint8_t kSync = 0xA5;  // type nibble 0xA is unused: the sync is never a valid header
-const uint8_t kProtocolVersion = 1;
+const uint8_t kProtocolVersion = 2;  // 2: SONAR_ORDER
 
 // Header byte = (type << 4) | (sequence & 0x0F).
 enum Type {
@@ -18,6 +18,7 @@ enum Type {
   kIdentify = 0x6,   // down: request; up: the identify reply
   kStats = 0x7,      // down: request; up: the counters
   kSetPeriod = 0x8,  // down: telemetry period in ms, 0 = streaming off (poll mode)
+  kSonarOrder = 0x9, // down: the sensors to ping, in turn
 };
 
 enum Direction { kDownlink, kUplink };  // host -> MCU, MCU -> host
@@ -25,6 +26,7 @@ enum Direction { kDownlink, kUplink };  // host -> MCU, MCU -> host
 const uint8_t kStatePayload = 11;
 const uint8_t kSetPayload = 3;
 const uint8_t kSetPeriodPayload = 1;
+const uint8_t kSonarOrderPayload = 4;
 const uint8_t kIdentifyPayload = 27;
 const uint8_t kStatsPayload = 24;
 const uint8_t kMaxPayload = 27;

@@ -10,6 +10,13 @@ const uint16_t kSonarNoEcho = 0x1FF;     // distance field value for "no echo"
 const uint16_t kSonarNoReading = 0;      // distance field before the first reading
 const uint8_t kSonarNoSensor = 7;        // sensor field before the first reading
 const uint8_t kSonarIdle = 0xFF;         // active() while no pin is listening
+const uint8_t kSonarOrderSlots = 8;      // a SONAR_ORDER names up to this many pings, repeated
+const uint8_t kSonarOrderEnd = 0x0F;     // the slot nibble that ends an order
+
+// A SONAR_ORDER payload (docs/protocol.md: eight nibbles, low nibble first, 0xF ends the order)
+// into out. Returns the order's length, or 0 when it is refused: empty, a sensor that does not
+// exist, or a sensor after the end.
+uint8_t decode_sonar_order(const uint8_t* payload, uint8_t sensors, uint8_t out[kSonarOrderSlots]);
 
 // Echo width (us) to centimetres at temperature_c; kSonarNoEcho outside 2-300 cm above,
 // clamped to 2 cm below (a too-close object must still read as close).
@@ -25,6 +32,11 @@ class SonarScheduler {
 
   // After the HAL pulsed the trigger and released the pin as an input.
   void triggered(uint8_t sensor, uint32_t now_us);
+
+  // The sensors to ping, in turn, repeated (n checked by decode_sonar_order). A ping under way
+  // finishes; the next is order[0]. At boot: every sensor in index order.
+  void set_order(const uint8_t* order, uint8_t n);
+  uint8_t order_length() const { return order_length_; }
 
   // From the pin-change ISR: the level of the active sensor's pin and the time.
   void on_edge(uint8_t level, uint32_t now_us);
@@ -47,7 +59,9 @@ class SonarScheduler {
   volatile uint32_t rise_us_;
   volatile uint32_t fall_us_;
   uint8_t sensor_;
-  uint8_t next_sensor_;
+  uint8_t order_[kSonarOrderSlots];
+  uint8_t order_length_;
+  uint8_t slot_;  // the order's next ping
   bool started_once_;
   uint32_t trigger_us_;
   uint32_t earliest_next_us_;

@@ -124,6 +124,15 @@ void FramedLink::dispatch(const Frame& f, uint32_t now_us) {
     ++stats_.bad_commands;
     return;
   }
+  uint8_t order[kSonarOrderSlots];
+  uint8_t order_length = 0;
+  if (f.type == kSonarOrder) {
+    order_length = decode_sonar_order(f.payload, KIWI_SONAR_COUNT, order);
+    if (order_length == 0) {
+      ++stats_.bad_commands;
+      return;
+    }
+  }
   if (seen_command_) {
     const uint8_t gap = static_cast<uint8_t>((f.seq - ack_seq_ - 1) & 0x0F);
     stats_.lost_commands = static_cast<uint16_t>(stats_.lost_commands + gap);
@@ -147,6 +156,7 @@ void FramedLink::dispatch(const Frame& f, uint32_t now_us) {
       period_ms_ = f.payload[0];
       next_tick_us_ = now_us + static_cast<uint32_t>(period_ms_) * 1000UL;
       break;
+    case kSonarOrder: io_.sonar().set_order(order, order_length); break;
     default: break;
   }
 }

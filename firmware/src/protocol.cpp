@@ -23,6 +23,7 @@ int8_t payload_length(Direction dir, uint8_t type) {
     case kIdentify:
     case kStats: return 0;
     case kSetPeriod: return kSetPeriodPayload;
+    case kSonarOrder: return kSonarOrderPayload;
     default: return -1;
   }
 }

@@ -18,6 +18,22 @@ uint16_t sonar_echo_to_cm(uint32_t width_us, int8_t temperature_c) {
   return static_cast<uint16_t>(cm);
 }
 
+uint8_t decode_sonar_order(const uint8_t* payload, uint8_t sensors, uint8_t out[kSonarOrderSlots]) {
+  uint8_t n = 0;
+  bool ended = false;
+  for (uint8_t i = 0; i < kSonarOrderSlots; ++i) {
+    const uint8_t slot = static_cast<uint8_t>((payload[i / 2] >> (4 * (i % 2))) & 0x0F);
+    if (slot == kSonarOrderEnd) {
+      ended = true;
+    } else if (ended || slot >= sensors) {
+      return 0;
+    } else {
+      out[n++] = slot;
+    }
+  }
+  return n;
+}
+
 SonarScheduler::SonarScheduler(uint8_t sensors, uint32_t spacing_us, int8_t temperature_c)
     : sensors_(sensors > KIWI_SONAR_COUNT ? KIWI_SONAR_COUNT : sensors),
       spacing_us_(spacing_us),
@@ -26,7 +42,8 @@ SonarScheduler::SonarScheduler(uint8_t sensors, uint32_t spacing_us, int8_t temp
       rise_us_(0),
       fall_us_(0),
       sensor_(0),
-      next_sensor_(0),
+      order_length_(0),
+      slot_(0),
       started_once_(false),
       trigger_us_(0),
       earliest_next_us_(0),
@@ -34,6 +51,17 @@ SonarScheduler::SonarScheduler(uint8_t sensors, uint32_t spacing_us, int8_t temp
       last_word_(static_cast<uint16_t>(kSonarNoSensor << 9)),
       no_echo_(0) {
   for (uint8_t i = 0; i < KIWI_SONAR_COUNT; ++i) distance_[i] = kSonarNoReading;
+  for (uint8_t i = 0; i < sensors_ && i < kSonarOrderSlots; ++i) order_[order_length_++] = i;
+}
+
+void SonarScheduler::set_order(const uint8_t* order, uint8_t n) {
+  if (n == 0 || n > kSonarOrderSlots) return;
+  for (uint8_t i = 0; i < n; ++i) {
+    if (order[i] >= sensors_) return;
+  }
+  for (uint8_t i = 0; i < n; ++i) order_[i] = order[i];
+  order_length_ = n;
+  slot_ = 0;
 }
 
 void SonarScheduler::finish(uint16_t cm) {
@@ -72,12 +100,12 @@ uint8_t SonarScheduler::service(uint32_t now_us) {
   if (state_ != kIdle) return kSonarIdle;
   if (started_once_ && static_cast<uint32_t>(now_us - trigger_us_) < spacing_us_) return kSonarIdle;
   if (started_once_ && static_cast<int32_t>(now_us - earliest_next_us_) < 0) return kSonarIdle;
-  return next_sensor_;
+  return order_[slot_];
 }
 
 void SonarScheduler::triggered(uint8_t sensor, uint32_t now_us) {
   sensor_ = sensor;
-  next_sensor_ = static_cast<uint8_t>((sensor + 1) % sensors_);
+  slot_ = static_cast<uint8_t>((slot_ + 1) % order_length_);
   trigger_us_ = now_us;
   started_once_ = true;
   state_ = kWaitRise;

@@ -48,7 +48,7 @@ _RANGES = {
 }
 _LISTS = {"fuzzy.centers"}
 _BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling", "avoidance.sweep_at_start",
-          "avoidance.sweep_after_stop"}
+          "avoidance.sweep_after_stop", "avoidance.focus_sonars"}
 
 
 @dataclass(frozen=True)

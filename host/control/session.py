@@ -55,6 +55,7 @@ class ControlSession:
         self.emulator = emulator
         self.on_sample, self.on_progress = on_sample, on_progress
         self.start_offset_window_s = cfg["estimation.start_offset_window_s"]
+        self.sonar_order = None  # what the MCU was last told to ping (None: its boot order, untouched)
 
     def run(self) -> RunRecord:
         record = RunRecord(path=self.path)
@@ -63,6 +64,8 @@ class ControlSession:
         finally:
             try:
                 self.link.stop()
+                if self.sonar_order is not None:
+                    self.link.set_sonar_order(range(len(self.robot.sonar.angles_rad)))  # all round again
                 self.link.next_sample(0.1)
             except (LinkError, OSError):
                 pass
@@ -116,6 +119,10 @@ class ControlSession:
             command = self.controller.step(m, ref_fn)
             record.step_us.append((time.perf_counter() - start) * 1e6)
             link.send_targets(command.targets)
+            wanted = planner.sonar_order(tau, pose) if planner is not None else None
+            if wanted is not None and wanted != self.sonar_order:
+                link.set_sonar_order(wanted)
+                self.sonar_order = wanted
             row = dict(t_s=t, x_m=pose[0], y_m=pose[1], heading_rad=pose[2], targets=command.targets,
                        saturated=command.saturated, effort=command.effort, delay_s=m.delay_s,
                        sonar=(sample.sonar.sensor, sample.sonar.distance_cm) if sample.new_sonar else None)

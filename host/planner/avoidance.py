@@ -17,6 +17,7 @@ from host.planner.detour import Hold, prepare_shapes
 from host.planner.detour_planning import WIDEN_M, AvoidanceEvent, DetourPlanning
 from host.planner.obstacles import Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
+from host.planner.sonar_focus import SonarFocus
 from host.planner.sweep import StationarySweep, weave
 from host.planner.trajectory import from_path
 
@@ -24,6 +25,7 @@ FORWARD_HALF_ANGLE_RAD = math.radians(35)  # a sensor "looks along the motion" w
 SIDE_HALF_ANGLE_RAD = math.radians(75)  # and diagonally ahead within this
 SETTLE_BEFORE_SWEEP_S = 0.5  # after a stop, stand still this long before turning to look round
 LONGEST_PREPARED_DETOUR_M = 8.0  # detour shapes made before the run up to this length
+JOIN_M = 0.15  # an echo this near an obstacle's disc (or its expected echo) is of that obstacle
 
 
 class AvoidancePlanner(CorridorQueries, DetourPlanning):
@@ -38,6 +40,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         self.r_robot = robot.body.radius_m
         self.sweep = (math.radians(cfg["avoidance.sweep_amplitude_deg"]), cfg["avoidance.sweep_period_s"])
         self.sensors = robot.sonar.angles_rad
+        self._focus = SonarFocus(self.sensors) if cfg["avoidance.focus_sonars"] else None
         self.mount = robot.sonar.mount_radius_m
         # The sweep at rest (sweep.py): every sensor pings at each 15-degree step.
         self._stationary = (math.radians(cfg["avoidance.stationary_sweep_step_deg"]),
@@ -128,6 +131,13 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
             # the weave's look) is avoided all the same.
             self._plan_for_known(t, pose, self._ping_cycle_m)
 
+    def sonar_order(self, t: float, pose) -> tuple[int, ...] | None:
+        """The sensors the MCU should ping in turn now (sonar_focus.py); None: leave it as it is."""
+        if self._focus is None:
+            return None
+        moving = self.mode in ("track", "detour") and not self.stopped
+        return self._focus.order(pose[2], self._motion(t) if moving else None)
+
     def _take_echo(self, t: float, pose, sonar_sensor: int, distance: float) -> bool:
         """An echo ahead joins an obstacle; on a detour it may widen or block it, on the track
         stop the robot or start a detour. True if it looked for a known obstacle to avoid."""
@@ -147,7 +157,12 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         s_hit, lateral = self.current.locate(point)
         if s_hit < s_robot or abs(lateral) > self.r_robot + self.margin + 2 * self.assumed_r:
             return False
-        obstacle = next((o for o in self.obstacles if o.near(point, 0.15)), None)
+        # A far echo lies anywhere across its cone: one that no fitted disc lies near may still
+        # be what a known obstacle would echo from there, and it joins that one rather than
+        # stand for an obstacle of its own.
+        obstacle = next((o for o in self.obstacles if o.near(point, JOIN_M)), None)
+        if obstacle is None:
+            obstacle = next((o for o in self.obstacles if o.explains(point, origin, JOIN_M)), None)
         if obstacle is None:
             obstacle = Obstacle(assumed_radius_m=self.assumed_r)
             self.obstacles.append(obstacle)

@@ -46,20 +46,29 @@ class DetourPlanning:
             motion = math.atan2(ref.vy_m_s, ref.vx_m_s)
             self._heading = pose[2]
             # Room to rejoin before it: the rejoin plans its own detour (merged, the robot would
-            # stay off the track between the two).
+            # stay off the track between the two), however few its echoes (a single far echo,
+            # up to 0.2 m aside in its cone, once had a detour merged around where the obstacle
+            # was not: disturbed random worlds 90 and 160 then passed the real one too close).
             s_near = self.track.locate((o.x_m, o.y_m))[0] - o.radius_m
             room = s_near - self._offsets[-1][0] >= self.r_robot + self.stop_distance
             if self._choose_side(o, motion) == self._side:
-                if room and len(o.points) >= 2:
+                if room:
                     continue
                 self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
                 return True
             passing = self._avoiding
-            # Too close to the one being passed for the robot to go between (often the same
-            # obstacle, its far echoes taken for another): no slalom, which would cross it.
-            if passing is not None and (math.dist((o.x_m, o.y_m), (passing.x_m, passing.y_m)) - o.radius_m
-                                        - passing.radius_m < 2 * (self.r_robot + self.margin)):
-                continue
+            # Too close to the one being passed for the robot to go between: no slalom, which
+            # would cross it. Where the two discs overlap it is most often the same obstacle, its
+            # far echoes taken for another: left alone. Otherwise the detour under way is widened
+            # to pass this one on its side too (waiting for room to slalom, random world 180
+            # under the disturbances drove into the second obstacle).
+            apart = (math.inf if passing is None else
+                     math.dist((o.x_m, o.y_m), (passing.x_m, passing.y_m)) - o.radius_m - passing.radius_m)
+            if apart < 2 * (self.r_robot + self.margin):
+                if apart <= 0.0 or room or len(o.points) < 2:
+                    continue
+                self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
+                return True
             # The other side: a slalom, once the robot is abeam the obstacle it is passing.
             s_here = self.track.locate((pose[0], pose[1]), window=60)[0]
             if len(o.points) < 2 or (passing is not None

@@ -50,6 +50,20 @@ class Obstacle:
     def near(self, point, within_m: float) -> bool:
         return math.hypot(point[0] - self.x_m, point[1] - self.y_m) <= self.radius_m + within_m
 
+    def explains(self, point, from_xy, within_m: float) -> bool:
+        """Whether this disc, seen from from_xy, would give an echo at point's range within
+        within_m: its centre inside the cone (widened by the disc's half-angle), its near side
+        at that range. A far echo lies anywhere across its cone: up to 0.19 m aside at 2 m, too
+        far from its obstacle's fitted disc for near() to join them."""
+        ax, ay = point[0] - from_xy[0], point[1] - from_xy[1]
+        rng = math.hypot(ax, ay)
+        cx, cy = self.x_m - from_xy[0], self.y_m - from_xy[1]
+        dist = math.hypot(cx, cy)
+        if rng <= 0.0 or dist <= self.radius_m:
+            return False
+        off = abs(math.atan2(ax * cy - ay * cx, ax * cx + ay * cy))
+        return off <= math.atan(CONE_HALF_TAN) + math.asin(self.radius_m / dist) and abs(dist - self.radius_m - rng) <= within_m
+
 
 def echo_point(pose, sensor_angle_rad: float, mount_radius_m: float, distance_m: float):
     """World position of the surface that echoed, and of the sensor."""

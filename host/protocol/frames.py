@@ -8,7 +8,7 @@ import enum
 from dataclasses import dataclass
 
 SYNC = 0xA5
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2  # 2: SONAR_ORDER
 DOWNLINK = "down"  # host -> MCU
 UPLINK = "up"  # MCU -> host
 
@@ -22,18 +22,20 @@ class Type(enum.IntEnum):
     IDENTIFY = 0x6
     STATS = 0x7
     SET_PERIOD = 0x8
+    SONAR_ORDER = 0x9
 
 
 STATE_PAYLOAD = 11
 IDENTIFY_PAYLOAD = 27
 STATS_PAYLOAD = 24
+SONAR_ORDER_PAYLOAD = 4
 MAX_FRAME = 2 + 27 + 2
 
 _PAYLOAD = {
     UPLINK: {Type.STATE: STATE_PAYLOAD, Type.IDENTIFY: IDENTIFY_PAYLOAD, Type.STATS: STATS_PAYLOAD},
     DOWNLINK: {
         Type.SET: 3, Type.SET_REPORT: 3, Type.REPORT: 0, Type.STOP: 0,
-        Type.IDENTIFY: 0, Type.STATS: 0, Type.SET_PERIOD: 1,
+        Type.IDENTIFY: 0, Type.STATS: 0, Type.SET_PERIOD: 1, Type.SONAR_ORDER: SONAR_ORDER_PAYLOAD,
     },
 }
 CRC8_TYPES = frozenset({Type.STATE})

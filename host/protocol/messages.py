@@ -4,13 +4,16 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass
 
-from host.protocol.frames import IDENTIFY_PAYLOAD, STATE_PAYLOAD, STATS_PAYLOAD, Type, encode_frame
+from host.protocol.frames import (IDENTIFY_PAYLOAD, SONAR_ORDER_PAYLOAD, STATE_PAYLOAD, STATS_PAYLOAD, Type,
+                                  encode_frame)
 
 NEUTRAL_TARGET = 127
 MAX_TARGET = 254
 SONAR_NO_ECHO = 0x1FF
 SONAR_NO_READING = 0
 SONAR_NO_SENSOR = 7
+SONAR_ORDER_SLOTS = 8  # a SONAR_ORDER names up to this many pings, repeated
+SONAR_ORDER_END = 0xF
 TIME_UNIT_US = 64  # STATE timestamps count micros() >> 6
 TIME_WRAP_TICKS = 1 << 16
 
@@ -53,6 +56,32 @@ def encode_set_period(seq: int, period_ms: int) -> bytes:
     if not 0 <= period_ms <= 255:
         raise ValueError(f"telemetry period must be 0-255 ms, got {period_ms}")
     return encode_frame(Type.SET_PERIOD, seq, bytes((period_ms,)))
+
+
+def sonar_order_payload(order) -> bytes:
+    """The sensors to ping in turn (1-8 indices 0-14) as eight nibbles, low nibble first, 0xF after the last."""
+    slots = [int(s) for s in order]
+    if not 1 <= len(slots) <= SONAR_ORDER_SLOTS or any(not 0 <= s < SONAR_ORDER_END for s in slots):
+        raise ValueError(f"a sonar order is 1-{SONAR_ORDER_SLOTS} sensor indices 0-14, got {order!r}")
+    slots += [SONAR_ORDER_END] * (SONAR_ORDER_SLOTS - len(slots))
+    return bytes(slots[i] | (slots[i + 1] << 4) for i in range(0, SONAR_ORDER_SLOTS, 2))
+
+
+def decode_sonar_order(payload: bytes, sensors: int) -> tuple[int, ...] | None:
+    """firmware/src/sonar.cpp decode_sonar_order: the order, or None when the MCU refuses it
+    (empty, a sensor it does not have, a sensor after the end)."""
+    if len(payload) != SONAR_ORDER_PAYLOAD:
+        return None
+    nibbles = [(payload[i // 2] >> (4 * (i % 2))) & 0xF for i in range(SONAR_ORDER_SLOTS)]
+    n = nibbles.index(SONAR_ORDER_END) if SONAR_ORDER_END in nibbles else SONAR_ORDER_SLOTS
+    order, rest = nibbles[:n], nibbles[n:]
+    if not order or any(s >= sensors for s in order) or any(s != SONAR_ORDER_END for s in rest):
+        return None
+    return tuple(order)
+
+
+def encode_sonar_order(seq: int, order) -> bytes:
+    return encode_frame(Type.SONAR_ORDER, seq, sonar_order_payload(order))
 
 
 @dataclass(frozen=True)

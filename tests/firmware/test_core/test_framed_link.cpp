@@ -181,3 +181,20 @@ TEST_CASE("stop holds neutral until the next set") {
   f.run_until(3000);
   CHECK(f.targets_are(60, 60, 60));
 }
+
+TEST_CASE("a sonar order is applied at once; a bad one is counted and changes nothing") {
+  LinkFixture f;
+  f.command(kSonarOrder, 0, {0x61, 0xFF, 0xFF, 0xFF});  // sensor 6 does not exist
+  f.run_until(200000);
+  CHECK(f.link.stats().bad_commands == 1);
+  CHECK(f.io.sonar().order_length() == 6);
+  f.command(kSonarOrder, 1, {0x10, 0x50, 0xFF, 0xFF});  // 0, 1, 0, 5
+  f.run_until(200100);
+  f.hal.triggers.clear();
+  f.run_until(200100 + 8 * 30000);
+  CHECK(f.link.stats().bad_commands == 1);
+  REQUIRE(f.hal.triggers.size() >= 8);
+  const uint8_t want[4] = {0, 1, 0, 5};
+  for (size_t i = 0; i < 8; ++i) CHECK(f.hal.triggers[i].sensor == want[i % 4]);
+  CHECK(f.targets_are(127, 127, 127));
+}

@@ -130,3 +130,44 @@ TEST_CASE("the reading counter wraps at 16 and the sensor index follows the ping
     CHECK(word_cm(sonar.last_word()) == 20);
   }
 }
+
+TEST_CASE("a sonar order: nibbles low first, 0xF ends it; empty, unknown or after-the-end refused") {
+  uint8_t order[kSonarOrderSlots];
+  const uint8_t forward[4] = {0x10, 0x50, 0xFF, 0xFF};  // 0, 1, 0, 5
+  REQUIRE(decode_sonar_order(forward, 6, order) == 4);
+  CHECK(order[0] == 0);
+  CHECK(order[1] == 1);
+  CHECK(order[2] == 0);
+  CHECK(order[3] == 5);
+  const uint8_t full[4] = {0x10, 0x32, 0x54, 0x10};
+  CHECK(decode_sonar_order(full, 6, order) == 8);
+  const uint8_t empty[4] = {0xFF, 0xFF, 0xFF, 0xFF};
+  CHECK(decode_sonar_order(empty, 6, order) == 0);
+  const uint8_t unknown[4] = {0x60, 0xFF, 0xFF, 0xFF};  // sensor 6 of 0-5
+  CHECK(decode_sonar_order(unknown, 6, order) == 0);
+  const uint8_t gap[4] = {0xF0, 0xF1, 0xFF, 0xFF};  // 0, end, 1
+  CHECK(decode_sonar_order(gap, 6, order) == 0);
+  const uint8_t three_sensors[4] = {0x32, 0xFF, 0xFF, 0xFF};
+  CHECK(decode_sonar_order(three_sensors, 3, order) == 0);
+}
+
+TEST_CASE("the scheduler pings in the order set, from its start, after the ping under way") {
+  SonarScheduler sonar(6, 30000, 20);
+  uint32_t now = 0;
+  std::vector<uint8_t> pinged;
+  const uint8_t order[4] = {2, 3, 2, 1};
+  for (int i = 0; i < 10; ++i, now += 30000) {
+    const uint8_t due = sonar.service(now);
+    REQUIRE(due != kSonarIdle);
+    sonar.triggered(due, now);
+    pinged.push_back(due);
+    if (i == 1) sonar.set_order(order, 4);  // sensor 1's ping is under way
+    sonar.service(now + 2000);              // no rise: times out as no echo
+  }
+  const std::vector<uint8_t> want = {0, 1, 2, 3, 2, 1, 2, 3, 2, 1};
+  CHECK(pinged == want);
+  CHECK(sonar.order_length() == 4);
+  const uint8_t unknown[2] = {0, 6};
+  sonar.set_order(unknown, 2);  // refused: the order stays
+  CHECK(sonar.order_length() == 4);
+}

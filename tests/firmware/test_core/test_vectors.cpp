@@ -6,6 +6,7 @@
 #include "crc.h"
 #include "protocol.h"
 #include "raw_link.h"
+#include "sonar.h"
 #include "vectors.h"
 
 using namespace kiwi;
@@ -22,17 +23,33 @@ static std::string frame_text(const proto::Frame& f) {
 
 TEST_CASE("the vector file is there and has every kind") {
   const std::vector<Vector> vectors = load_vectors();
-  int kinds[4] = {0, 0, 0, 0};
+  int kinds[5] = {0, 0, 0, 0, 0};
   for (const Vector& v : vectors) {
     if (v.kind == "crc8") ++kinds[0];
     if (v.kind == "crc16") ++kinds[1];
     if (v.kind == "frames") ++kinds[2];
     if (v.kind == "raw") ++kinds[3];
+    if (v.kind == "sonar_order") ++kinds[4];
   }
   CHECK(kinds[0] >= 1);
   CHECK(kinds[1] >= 1);
   CHECK(kinds[2] >= 20);
   CHECK(kinds[3] >= 5);
+  CHECK(kinds[4] >= 6);
+}
+
+TEST_CASE("sonar order vectors: the order read, or refused") {
+  for (const Vector& v : load_vectors()) {
+    if (v.kind != "sonar_order") continue;
+    CAPTURE(v.fields[0]);
+    const std::vector<uint8_t> payload = parse_hex(v.fields[1]);
+    REQUIRE(payload.size() == proto::kSonarOrderPayload);
+    uint8_t order[kSonarOrderSlots];
+    const uint8_t n = decode_sonar_order(payload.data(), 6, order);
+    std::string got = n == 0 ? "refused" : "";
+    for (uint8_t i = 0; i < n; ++i) got += (i ? " " : "") + std::to_string(order[i]);
+    CHECK(got == v.fields[2]);
+  }
 }
 
 TEST_CASE("CRC vectors") {
