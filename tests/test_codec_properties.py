@@ -22,6 +22,7 @@ def _downlink_frames():
         st.builds(msg.encode_report, seqs), st.builds(msg.encode_stop, seqs),
         st.builds(msg.encode_identify, seqs), st.builds(msg.encode_stats, seqs),
         st.builds(msg.encode_set_period, seqs, st.integers(0, 255)),
+        st.builds(msg.encode_sonar_order, seqs, st.lists(st.integers(0, 5), min_size=1, max_size=8)),
     )
 
 
@@ -81,3 +82,14 @@ def test_garbage_right_before_a_frame_only_hides_it_behind_a_valid_check(junk, f
     assert frame in got or len(got) > 0
     if frame not in got:
         assert fr.SYNC in junk
+
+
+@given(st.lists(st.integers(0, 5), min_size=1, max_size=8))
+def test_sonar_order_round_trip(order):
+    assert msg.decode_sonar_order(msg.sonar_order_payload(order), 6) == tuple(order)
+
+
+@given(st.binary(min_size=4, max_size=4), st.integers(1, 8))
+def test_any_sonar_order_payload_is_refused_or_names_only_sensors_there_are(payload, sensors):
+    order = msg.decode_sonar_order(payload, sensors)
+    assert order is None or (1 <= len(order) <= 8 and all(0 <= s < sensors for s in order))
