@@ -145,7 +145,7 @@ class FirmwareModel:
         elif t == fr.Type.SET_PERIOD:
             self.period_ms = p[0]
             self._next_tick = now + self.period_ms / 1000.0
-        elif t == fr.Type.SONAR_ORDER:
+        elif t == fr.Type.SONAR_ORDER and order != self._sonar_order:  # a repeated order goes on
             self._sonar_order, self._sonar_slot = order, 0
 
     # ---- what is due ---------------------------------------------------------------------

@@ -106,4 +106,3 @@ def test_an_invalid_world_is_refused_with_one_line(tmp_path):
     with pytest.raises(WorldError) as info:
         Emulator(EmulatorConfig(world=bad))
     assert "\n" not in str(info.value) and "radius_m" in str(info.value)
-

@@ -106,9 +106,12 @@ def route_run(label: str, latency_ms: float | None, map_spec: str, kill_at_x: fl
     with tempfile.TemporaryDirectory() as tmp:
         truth = Path(tmp) / "truth.jsonl"
         port = free_port()
+        # The emulator is stopped with SIGINT, which a shell's background job (this bench run with
+        # `&`) would otherwise pass down ignored: then it never stops and the bench fails.
         emulator = subprocess.Popen([*KIWI, "emulate", "--tcp", str(port), "--world", world_name,
                                      "--truth-log", str(truth)], cwd=ROOT, stdout=subprocess.PIPE,
-                                    stderr=subprocess.DEVNULL, text=True)
+                                    stderr=subprocess.DEVNULL, text=True,
+                                    preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         emulator.stdout.readline()  # "serving on ..."
         service = ServiceProcess("--inject-latency-ms", str(latency_ms)).start() if latency_ms is not None else None
         url = service.url if service else f"http://127.0.0.1:{free_port()}"

@@ -18,7 +18,7 @@ enum Type {
   kIdentify = 0x6,   // down: request; up: the identify reply
   kStats = 0x7,      // down: request; up: the counters
   kSetPeriod = 0x8,  // down: telemetry period in ms, 0 = streaming off (poll mode)
-  kSonarOrder = 0x9, // down: the sensors to ping, in turn
+  kSonarOrder = 0x9,  // down: the sensors to ping, in turn
 };
 
 enum Direction { kDownlink, kUplink };  // host -> MCU, MCU -> host

@@ -34,7 +34,8 @@ class SonarScheduler {
   void triggered(uint8_t sensor, uint32_t now_us);
 
   // The sensors to ping, in turn, repeated (n checked by decode_sonar_order). A ping under way
-  // finishes; the next is order[0]. At boot: every sensor in index order.
+  // finishes; the next is order[0], unless the order is the one already running, which goes on.
+  // At boot: every sensor in index order.
   void set_order(const uint8_t* order, uint8_t n);
   uint8_t order_length() const { return order_length_; }
 

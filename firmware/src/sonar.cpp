@@ -56,9 +56,13 @@ SonarScheduler::SonarScheduler(uint8_t sensors, uint32_t spacing_us, int8_t temp
 
 void SonarScheduler::set_order(const uint8_t* order, uint8_t n) {
   if (n == 0 || n > kSonarOrderSlots) return;
+  bool same = n == order_length_;
   for (uint8_t i = 0; i < n; ++i) {
     if (order[i] >= sensors_) return;
+    same = same && order[i] == order_[i];
   }
+  // The host repeats its order in case a frame was lost: the same order goes on where it is.
+  if (same) return;
   for (uint8_t i = 0; i < n; ++i) order_[i] = order[i];
   order_length_ = n;
   slot_ = 0;

@@ -11,6 +11,9 @@ from host.control.governor import ReferenceClock
 from host.control.start_offset import StartOffset
 from host.kinematics import Kinematics, Odometry
 from host.link import LinkError
+from host.protocol.messages import SONAR_ORDER_SLOTS
+
+SONAR_ORDER_REPEAT_S = 1.0  # the ping order is sent again this often (8 bytes: 0.6 % of the downlink)
 
 
 def placed(reference, origin):
@@ -55,21 +58,39 @@ class ControlSession:
         self.emulator = emulator
         self.on_sample, self.on_progress = on_sample, on_progress
         self.start_offset_window_s = cfg["estimation.start_offset_window_s"]
-        self.sonar_order = None  # what the MCU was last told to ping (None: its boot order, untouched)
+        # What the MCU was last told to ping. None: not known, as the MCU keeps the order of the
+        # session before (one that was killed may not have restored it), so the first is sent.
+        self._all_round = tuple(range(min(len(robot.sonar.angles_rad), SONAR_ORDER_SLOTS)))
+        self.sonar_order, self._order_sent_at = None, -math.inf
 
     def run(self) -> RunRecord:
         record = RunRecord(path=self.path)
+        self.sonar_order, self._order_sent_at = None, -math.inf
         try:
             self._loop(record)
         finally:
             try:
                 self.link.stop()
-                if self.sonar_order is not None:
-                    self.link.set_sonar_order(range(len(self.robot.sonar.angles_rad)))  # all round again
-                self.link.next_sample(0.1)
+            except (LinkError, OSError):
+                pass
+            # Whatever runs next on this robot (kiwi drive, info) expects the sensors all round.
+            try:
+                if self.sonar_order is not None and self.sonar_order != self._all_round:
+                    self.link.set_sonar_order(self._all_round)
+                deadline = self.link.clock() + 0.1  # time for the last frames to arrive
+                while self.link.clock() < deadline and self.link.next_sample(0.1) is not None:
+                    pass
             except (LinkError, OSError):
                 pass
         return record
+
+    def _send_sonar_order(self, t: float, wanted) -> None:
+        """A new order at once; the same one again every SONAR_ORDER_REPEAT_S, so that a lost
+        frame costs at most that long (the MCU goes on with an order it already runs)."""
+        if wanted is None or (wanted == self.sonar_order and t - self._order_sent_at < SONAR_ORDER_REPEAT_S):
+            return
+        self.link.set_sonar_order(wanted)
+        self.sonar_order, self._order_sent_at = wanted, t
 
     def _loop(self, record: RunRecord) -> None:
         link, mpc = self.link, self.robot.meters_per_count
@@ -119,10 +140,8 @@ class ControlSession:
             command = self.controller.step(m, ref_fn)
             record.step_us.append((time.perf_counter() - start) * 1e6)
             link.send_targets(command.targets)
-            wanted = planner.sonar_order(tau, pose) if planner is not None else None
-            if wanted is not None and wanted != self.sonar_order:
-                link.set_sonar_order(wanted)
-                self.sonar_order = wanted
+            if planner is not None:
+                self._send_sonar_order(t, planner.sonar_order(tau, pose))
             row = dict(t_s=t, x_m=pose[0], y_m=pose[1], heading_rad=pose[2], targets=command.targets,
                        saturated=command.saturated, effort=command.effort, delay_s=m.delay_s,
                        sonar=(sample.sonar.sensor, sample.sonar.distance_cm) if sample.new_sonar else None)

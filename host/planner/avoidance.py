@@ -41,6 +41,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         self.sweep = (math.radians(cfg["avoidance.sweep_amplitude_deg"]), cfg["avoidance.sweep_period_s"])
         self.sensors = robot.sonar.angles_rad
         self._focus = SonarFocus(self.sensors) if cfg["avoidance.focus_sonars"] else None
+        self._order: tuple[int, ...] | None = None
         self.mount = robot.sonar.mount_radius_m
         # The sweep at rest (sweep.py): every sensor pings at each 15-degree step.
         self._stationary = (math.radians(cfg["avoidance.stationary_sweep_step_deg"]),
@@ -135,8 +136,15 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         """The sensors the MCU should ping in turn now (sonar_focus.py); None: leave it as it is."""
         if self._focus is None:
             return None
-        moving = self.mode in ("track", "detour") and not self.stopped
-        return self._focus.order(pose[2], self._motion(t) if moving else None)
+        if self.mode not in ("track", "detour") or self.stopped:
+            self._order = self._focus.order(pose[2], None)
+            return self._order
+        motion = self._motion(t)
+        # A reference at its first instant stands still (a detour just installed): the order
+        # the robot drives with stays, or it would flicker to all six for one cycle.
+        if motion is not None or self._order is None:
+            self._order = self._focus.order(pose[2], motion)
+        return self._order
 
     def _take_echo(self, t: float, pose, sonar_sensor: int, distance: float) -> bool:
         """An echo ahead joins an obstacle; on a detour it may widen or block it, on the track

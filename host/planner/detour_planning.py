@@ -37,7 +37,8 @@ class DetourPlanning:
         reaches into the detour's corridor is dealt with now, whether or not it echoes again.
         With room to start a detour after the rejoin, it waits for the rejoin; without, on the
         same side it joins the detour under way, on the other a detour of its own starts from
-        here. True if re-planned."""
+        here, or, too close to the one being passed to go between them, the detour under way
+        widens to pass it on its side too. True if re-planned."""
         s_robot = self.current.progress(pose)
         for o in self.obstacles:
             if any(o is p for p in self._planned_for) or not self._reaches(o, s_robot):

@@ -62,7 +62,10 @@ class Obstacle:
         if rng <= 0.0 or dist <= self.radius_m:
             return False
         off = abs(math.atan2(ax * cy - ay * cx, ax * cx + ay * cy))
-        return off <= math.atan(CONE_HALF_TAN) + math.asin(self.radius_m / dist) and abs(dist - self.radius_m - rng) <= within_m
+        if off > math.atan(CONE_HALF_TAN) + math.asin(self.radius_m / dist):
+            return False
+        # The near side when the centre is in the cone; only its edge, out to the tangent point.
+        return dist - self.radius_m - within_m <= rng <= math.sqrt(dist * dist - self.radius_m ** 2) + within_m
 
 
 def echo_point(pose, sensor_angle_rad: float, mount_radius_m: float, distance_m: float):

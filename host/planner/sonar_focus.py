@@ -13,32 +13,38 @@ from __future__ import annotations
 import math
 
 from host.control.base import wrap_angle
+from host.protocol.messages import SONAR_ORDER_SLOTS
 
-# The lead changes when the motion is this much nearer another sensor than the lead's half-way
-# mark: a heading weaving across the half-way mark would otherwise change the order each pass.
-LEAD_HYSTERESIS_RAD = math.radians(5.0)
+# Another sensor takes the lead once it is this much nearer the motion than the lead (twice
+# the 5 degrees past the half-way mark on an even ring): a heading weaving about that mark would
+# otherwise change the order at every pass.
+LEAD_SWITCH_RAD = math.radians(10.0)
 
 
 class SonarFocus:
     def __init__(self, sensor_angles_rad):
         self.angles = tuple(sensor_angles_rad)
-        self.all_round = tuple(range(len(self.angles)))
+        self.all_round = tuple(range(min(len(self.angles), SONAR_ORDER_SLOTS)))
         self.lead: int | None = None
 
-    def order(self, heading_rad: float, motion_rad: float | None) -> tuple[int, ...]:
-        """The order for a robot at heading_rad moving towards motion_rad (None: at rest)."""
+    def order(self, heading_rad: float, motion_rad: float | None) -> tuple[int, ...] | None:
+        """The order for a robot at heading_rad moving towards motion_rad (None: at rest); None
+        when there is no sensor to order."""
         n = len(self.angles)
+        if n == 0:
+            return None
         if motion_rad is None or n < 3:
             self.lead = None
             return self.all_round
         off = [abs(wrap_angle(heading_rad + a - motion_rad)) for a in self.angles]
         nearest = min(range(n), key=off.__getitem__)
-        half_gap = math.pi / n
-        if self.lead is None or off[self.lead] > half_gap + LEAD_HYSTERESIS_RAD:
+        if self.lead is None or off[self.lead] - off[nearest] > LEAD_SWITCH_RAD:
             self.lead = nearest
         lead = self.lead
-        # The lead's two neighbours by angle (the sensors need not be listed in angle order).
-        others = sorted((i for i in range(n) if i != lead),
-                        key=lambda i: abs(wrap_angle(self.angles[i] - self.angles[lead])))
-        left, right = sorted(others[:2])
+        # Its neighbours on either side: the nearest anticlockwise and the nearest clockwise.
+        turn = {i: wrap_angle(self.angles[i] - self.angles[lead]) for i in range(n) if i != lead}
+        left = min((i for i in turn if turn[i] > 0), key=turn.get, default=None)
+        right = max((i for i in turn if turn[i] < 0), key=turn.get, default=None)
+        if left is None or right is None:  # all on one side: the two nearest
+            left, right = sorted(turn, key=lambda i: abs(turn[i]))[:2]
         return (lead, left, lead, right)

@@ -1,11 +1,11 @@
 """The rotating sweep: a triangle wave of the heading while driving, and 15-degree steps at rest.
 
 The paper rotates the robot 15 degrees at a time so that the six 11-degree cones, 60 degrees
-apart, see into the sectors between them. An omnidirectional robot can turn while it drives: each
-sensor pings once every six pings (180 ms), by when a +-30 degree weave of a 2.4 s period has
-turned the heading about 9 degrees, so each sensor's look sweeps its 60-degree sector in steps
-finer than the paper's, at no cost in time (the turn takes L * 0.87 rad/s = 0.17 m/s of each
-wheel's speed).
+apart, see into the sectors between them. An omnidirectional robot can turn while it drives:
+the sensor along the motion pings every 60 ms (sonar_focus.py), by when a +-20 degree weave of
+a 2.4 s period has turned the heading 2 degrees, so its look sweeps its sector in steps finer
+than the paper's without stopping (the turn takes L * 0.58 rad/s = 0.12 m/s of each wheel's
+speed; docs/avoidance.md measures the blind gaps a 20-degree swing leaves).
 """
 from __future__ import annotations
 

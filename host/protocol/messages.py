@@ -1,6 +1,7 @@
 """Payloads of the link protocol: commands the host sends and the MCU's STATE, IDENTIFY, STATS."""
 from __future__ import annotations
 
+import operator
 import struct
 from dataclasses import dataclass
 
@@ -60,7 +61,7 @@ def encode_set_period(seq: int, period_ms: int) -> bytes:
 
 def sonar_order_payload(order) -> bytes:
     """The sensors to ping in turn (1-8 indices 0-14) as eight nibbles, low nibble first, 0xF after the last."""
-    slots = [int(s) for s in order]
+    slots = [operator.index(s) for s in order]  # integers only: 1.7 is no sensor
     if not 1 <= len(slots) <= SONAR_ORDER_SLOTS or any(not 0 <= s < SONAR_ORDER_END for s in slots):
         raise ValueError(f"a sonar order is 1-{SONAR_ORDER_SLOTS} sensor indices 0-14, got {order!r}")
     slots += [SONAR_ORDER_END] * (SONAR_ORDER_SLOTS - len(slots))

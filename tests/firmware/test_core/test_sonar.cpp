@@ -171,3 +171,21 @@ TEST_CASE("the scheduler pings in the order set, from its start, after the ping 
   sonar.set_order(unknown, 2);  // refused: the order stays
   CHECK(sonar.order_length() == 4);
 }
+
+TEST_CASE("the same order sent again goes on where it is") {
+  SonarScheduler sonar(6, 30000, 20);
+  const uint8_t order[4] = {0, 1, 0, 5};
+  sonar.set_order(order, 4);
+  uint32_t now = 0;
+  std::vector<uint8_t> pinged;
+  for (int i = 0; i < 6; ++i, now += 30000) {
+    const uint8_t due = sonar.service(now);
+    REQUIRE(due != kSonarIdle);
+    sonar.triggered(due, now);
+    pinged.push_back(due);
+    if (i == 2) sonar.set_order(order, 4);  // the host's repeat
+    sonar.service(now + 2000);
+  }
+  const std::vector<uint8_t> want = {0, 1, 0, 5, 0, 1};
+  CHECK(pinged == want);
+}
