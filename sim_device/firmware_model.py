@@ -92,7 +92,7 @@ class FirmwareModel:
         self._ping: _Ping | None = None
         self._last_trigger: float | None = None
         self._next_ping_at = 0.0
-        self._sonar_order = tuple(range(len(params.sonar_angles_deg)))[:msg.SONAR_ORDER_SLOTS]
+        self._sonar_order = msg.all_round_order(len(params.sonar_angles_deg))
         self._sonar_slot = 0
         self._sonar_counter = 0
         self._sonar_word = msg.SONAR_NO_SENSOR << 9

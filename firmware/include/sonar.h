@@ -38,6 +38,7 @@ class SonarScheduler {
   // At boot: every sensor in index order.
   void set_order(const uint8_t* order, uint8_t n);
   uint8_t order_length() const { return order_length_; }
+  uint8_t sensors() const { return sensors_; }
 
   // From the pin-change ISR: the level of the active sensor's pin and the time.
   void on_edge(uint8_t level, uint32_t now_us);

@@ -127,7 +127,7 @@ void FramedLink::dispatch(const Frame& f, uint32_t now_us) {
   uint8_t order[kSonarOrderSlots];
   uint8_t order_length = 0;
   if (f.type == kSonarOrder) {
-    order_length = decode_sonar_order(f.payload, KIWI_SONAR_COUNT, order);
+    order_length = decode_sonar_order(f.payload, io_.sonar().sensors(), order);
     if (order_length == 0) {
       ++stats_.bad_commands;
       return;

@@ -11,7 +11,7 @@ from host.control.governor import ReferenceClock
 from host.control.start_offset import StartOffset
 from host.kinematics import Kinematics, Odometry
 from host.link import LinkError
-from host.protocol.messages import SONAR_ORDER_SLOTS
+from host.protocol.messages import all_round_order
 
 SONAR_ORDER_REPEAT_S = 1.0  # the ping order is sent again this often (8 bytes: 0.6 % of the downlink)
 
@@ -60,7 +60,7 @@ class ControlSession:
         self.start_offset_window_s = cfg["estimation.start_offset_window_s"]
         # What the MCU was last told to ping. None: not known, as the MCU keeps the order of the
         # session before (one that was killed may not have restored it), so the first is sent.
-        self._all_round = tuple(range(min(len(robot.sonar.angles_rad), SONAR_ORDER_SLOTS)))
+        self._all_round = all_round_order(len(robot.sonar.angles_rad))
         self.sonar_order, self._order_sent_at = None, -math.inf
 
     def run(self) -> RunRecord:

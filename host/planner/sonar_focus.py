@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 
 from host.control.base import wrap_angle
-from host.protocol.messages import SONAR_ORDER_SLOTS
+from host.protocol.messages import all_round_order
 
 # Another sensor takes the lead once it is this much nearer the motion than the lead (twice
 # the 5 degrees past the half-way mark on an even ring): a heading weaving about that mark would
@@ -24,8 +24,20 @@ LEAD_SWITCH_RAD = math.radians(10.0)
 class SonarFocus:
     def __init__(self, sensor_angles_rad):
         self.angles = tuple(sensor_angles_rad)
-        self.all_round = tuple(range(min(len(self.angles), SONAR_ORDER_SLOTS)))
+        self.all_round = all_round_order(len(self.angles))
         self.lead: int | None = None
+        # The driving order of each lead: its neighbours do not change, so they are found once.
+        n = len(self.angles)
+        self._driving = [self._with_neighbours(lead) for lead in range(n)] if n > 2 else []
+
+    def _with_neighbours(self, lead: int) -> tuple[int, int, int, int]:
+        """Lead, its nearest neighbour anticlockwise, lead, its nearest clockwise."""
+        turn = {i: wrap_angle(self.angles[i] - self.angles[lead]) for i in range(len(self.angles)) if i != lead}
+        left = min((i for i in turn if turn[i] > 0), key=turn.get, default=None)
+        right = max((i for i in turn if turn[i] < 0), key=turn.get, default=None)
+        if left is None or right is None:  # all on one side: the two nearest
+            left, right = sorted(turn, key=lambda i: abs(turn[i]))[:2]
+        return (lead, left, lead, right)
 
     def order(self, heading_rad: float, motion_rad: float | None) -> tuple[int, ...] | None:
         """The order for a robot at heading_rad moving towards motion_rad (None: at rest); None
@@ -40,11 +52,4 @@ class SonarFocus:
         nearest = min(range(n), key=off.__getitem__)
         if self.lead is None or off[self.lead] - off[nearest] > LEAD_SWITCH_RAD:
             self.lead = nearest
-        lead = self.lead
-        # Its neighbours on either side: the nearest anticlockwise and the nearest clockwise.
-        turn = {i: wrap_angle(self.angles[i] - self.angles[lead]) for i in range(n) if i != lead}
-        left = min((i for i in turn if turn[i] > 0), key=turn.get, default=None)
-        right = max((i for i in turn if turn[i] < 0), key=turn.get, default=None)
-        if left is None or right is None:  # all on one side: the two nearest
-            left, right = sorted(turn, key=lambda i: abs(turn[i]))[:2]
-        return (lead, left, lead, right)
+        return self._driving[self.lead]

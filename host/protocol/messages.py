@@ -81,6 +81,11 @@ def decode_sonar_order(payload: bytes, sensors: int) -> tuple[int, ...] | None:
     return tuple(order)
 
 
+def all_round_order(sensors: int) -> tuple[int, ...]:
+    """Every sensor in index order (as many as an order holds): the MCU's order at boot."""
+    return tuple(range(min(sensors, SONAR_ORDER_SLOTS)))
+
+
 def encode_sonar_order(seq: int, order) -> bytes:
     return encode_frame(Type.SONAR_ORDER, seq, sonar_order_payload(order))
 
