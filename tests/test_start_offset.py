@@ -9,9 +9,11 @@ import pytest
 import sim_device
 from host.control.config import load_controller_config
 from host.control.session import ControlSession
-from host.control.start_offset import StartOffset, fitted_zero
+from host.control.start_offset import StartOffset, commanded_zero, fitted_zero
 
 ONSETS = np.arange(0.0, 0.305, 0.01)
+DELAYS = np.arange(0.0, 0.5025, 0.005)
+TIME_CONSTANT_S = 0.08
 from host.eval.cases import make_controller
 from host.kinematics import Odometry
 from host.link import Link
@@ -28,6 +30,58 @@ def staircase(phase, jitter, seed, onset_s=0.1, accel_counts_s2=150.0, window_s=
     t = np.arange(0.0, window_s + dt / 2, dt)
     travel = 0.5 * accel_counts_s2 * np.maximum(0.0, t - onset_s) ** 2
     return t, np.floor(travel + phase + np.array([rng.gauss(0.0, jitter) if jitter else 0.0 for _ in t]))
+
+
+def commanded_staircase(phase, jitter, seed, gain=1.0, dead_zone_counts_s=0.0, delay_s=0.04, window_s=0.8, dt=0.015,
+                        start_s=0.1):
+    """A wheel commanded to move off at start_s and then weave (a speed swinging by half its mean,
+    as the heading's weave asks): the commands (counts/s) and the counts of a motor of another
+    gain and dead zone than the nominal, through a first-order lag, read as floor(travel + phase + noise)."""
+    rng = random.Random(seed)
+    t = np.arange(0.0, window_s + dt / 2, dt)
+    command = np.where(t >= start_s, 80.0 + 40.0 * np.sin(2 * np.pi * (t - start_s) / 0.8), 0.0)
+    fine = np.arange(0.0, window_s + dt, 0.0005)
+    held = command[np.maximum(np.searchsorted(t, fine - delay_s, side="right") - 1, 0)] * (fine >= delay_s)
+    driven = gain * np.sign(held) * np.maximum(0.0, np.abs(held) - dead_zone_counts_s)
+    speed = np.zeros_like(fine)
+    for k in range(1, len(fine)):
+        speed[k] = speed[k - 1] + (driven[k - 1] - speed[k - 1]) * 0.0005 / TIME_CONSTANT_S
+    travel = np.interp(t, fine, np.cumsum(speed) * 0.0005)
+    noise = np.array([rng.gauss(0.0, jitter) if jitter else 0.0 for _ in t])
+    return t, command, np.floor(travel + phase + noise)
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.5])
+@pytest.mark.parametrize("gain, dead_zone", [(1.0, 0.0), (0.6, 15.0), (1.4, -5.0)])
+def test_the_commanded_motion_finds_the_zero_where_a_polynomial_cannot_follow(jitter, gain, dead_zone):
+    # A weave in the first half second: the polynomial moving off cannot follow it, the commanded
+    # motion can, whatever the motor's gain and dead zone against the nominal map.
+    commanded, polynomial, first = [], [], []
+    for seed in range(30):
+        phase = random.Random(300 + seed).random()
+        t, command, counts = commanded_staircase(phase, jitter, seed, gain, dead_zone)
+        commanded.append(commanded_zero(t, counts, t, command, TIME_CONSTANT_S, DELAYS) - (phase - 0.5))
+        polynomial.append(fitted_zero(t, counts, ONSETS) - (phase - 0.5))
+        first.append(counts[0] - (phase - 0.5))
+    rms, poly_rms, first_rms = (float(np.sqrt(np.mean(np.square(e)))) for e in (commanded, polynomial, first))
+    assert rms < poly_rms and rms < first_rms, (rms, poly_rms, first_rms)
+    if jitter:  # a noiseless encoder's readings at rest say little (above): less to gain
+        assert rms < 0.2 and rms < 0.3 * first_rms, (rms, first_rms)
+
+
+def test_with_commands_a_long_wait_at_rest_keeps_only_what_reaches_the_window():
+    errors = []
+    for seed in range(20):
+        phase = random.Random(400 + seed).random()
+        t, command, counts = commanded_staircase(phase, 0.5, seed, start_s=3.0, window_s=4.0)
+        offset = StartOffset(0.5, TIME_CONSTANT_S, 0.5)
+        for ti, ui, ci in zip(t, command, counts):
+            if offset.add(ti, (ci, ci, ci)):
+                break
+            offset.commanded(ti, (ui, ui, ui))
+        assert offset.done and len(offset._cmd_t) < 2.0 / 0.015  # noqa: SLF001 - bounded: not the 3 s at rest
+        errors.append(counts[0] + offset.shift_counts[0] - (phase - 0.5))
+    assert float(np.sqrt(np.mean(np.square(errors)))) < 0.2
 
 
 @pytest.mark.parametrize("jitter", [0.0, 0.5])
@@ -120,12 +174,13 @@ def test_odometry_shift_turns_the_heading_as_the_counts_would():
     assert a.pose.heading_rad == pytest.approx(ROBOT.meters_per_count / ROBOT.wheels.center_distance_m, rel=0.01)
 
 
-def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count():
+@pytest.mark.parametrize("noise", [0.0, 0.5])
+def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count(noise):
     # The emulator's encoders read floor(angle + phase + noise): at rest the unbiased zero is
     # phase - 1/2, which the emulator knows.
     found_errors, first_errors = [], []
     for seed in (1, 2, 3, 4):
-        link = Link.open("emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": 0.5}))
+        link = Link.open("emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": noise}))
         link.connect()
         emu = link.port.emulator
         ideal = [p - 0.5 for p in emu._encoder_phase]  # noqa: SLF001 - the truth, for the comparison only
@@ -137,4 +192,5 @@ def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count():
         first_errors += [f - i for f, i in zip(record.encoder_first_counts, ideal)]
     found_rms = math.sqrt(sum(e * e for e in found_errors) / len(found_errors))
     first_rms = math.sqrt(sum(e * e for e in first_errors) / len(first_errors))
-    assert found_rms < 0.3 and found_rms < 0.6 * first_rms, (found_rms, first_rms)
+    # Noiseless, the readings at rest say little (above): the gain is small on a straight line.
+    assert found_rms < 0.3 and found_rms < (0.6 if noise else 1.0) * first_rms, (found_rms, first_rms)

@@ -58,6 +58,7 @@ class ControlSession:
         self.emulator = emulator
         self.on_sample, self.on_progress = on_sample, on_progress
         self.start_offset_window_s = cfg["estimation.start_offset_window_s"]
+        self._kinematics = Kinematics(robot)
         # What the MCU was last told to ping. None: not known, as the MCU keeps the order of the
         # session before (one that was killed may not have restored it), so the first is sent.
         self._all_round = all_round_order(len(robot.sonar.angles_rad))
@@ -99,7 +100,7 @@ class ControlSession:
             raise LinkError(f"no telemetry from {link.name}")
         odometry = Odometry(self.robot, pose=self.origin, counts=first.counts)
         t0 = last = first.t_mcu_s
-        start_offset = StartOffset(self.start_offset_window_s)
+        start_offset = StartOffset(self.start_offset_window_s, self.robot.motor.time_constant_s, self.delay.max_s)
         start_offset.add(0.0, first.counts)
         zero = (0.0, 0.0, 0.0)  # each encoder's zero less its first reading, in counts, once known
         m = Measurement(0.0, 0.0, tuple(c * mpc for c in first.counts), self.origin, self.delay.initial_s)
@@ -139,6 +140,8 @@ class ControlSession:
             start = time.perf_counter()
             command = self.controller.step(m, ref_fn)
             record.step_us.append((time.perf_counter() - start) * 1e6)
+            if not start_offset.done:
+                start_offset.commanded(t, self._kinematics.wheel_speeds_from_targets(command.targets) / mpc)
             link.send_targets(command.targets)
             if planner is not None:
                 self._send_sonar_order(t, planner.sonar_order(tau, pose))
