@@ -161,3 +161,28 @@ def test_a_far_echo_across_its_cone_is_explained_by_the_obstacle_it_came_from():
     assert not o.explains(short, (0.0, 0.0), 0.15)   # nearer than the disc's near side
     wide = (1.85 * math.cos(math.radians(15)), 1.85 * math.sin(math.radians(15)))
     assert not o.explains(wide, (0.0, 0.0), 0.15)    # the disc lies outside that cone
+
+
+def test_a_robot_once_at_its_wheels_limit_comes_down_behind_an_obstacle_further_from_it():
+    # A large estimate and a short rejoin: the descent behind the obstacle is where the path comes
+    # nearest. A robot whose reference clock has once slowed (a weak motor) keeps half the margin
+    # there, not a quarter; the rejoin moves on for it.
+    paths = {}
+    for limited in (False, True):
+        p = planner()
+        obstacle = seen(1.6, 0.05, 0.25, 0.2)
+        p.obstacles.append(obstacle)
+        if limited:
+            p.clock_rate = 0.9
+            p.update(0.7, (0.6, 0.0, 0.0), None, None, False)
+            p.clock_rate = 1.0  # caught up again: it stays a robot that reached its limit
+        for k in range(8):
+            p.update(0.8 + 0.03 * k, (0.7, 0.0, 0.0), k, None, True)
+        assert p.mode == "detour" and p.wheels_limited == limited
+        behind = [math.dist(q, (obstacle.x_m, obstacle.y_m)) - obstacle.radius_m - p.r_robot
+                  for q in p.planned_path if q[0] > obstacle.x_m]
+        paths[limited] = (min(behind), p._detour_end_s)
+    (nominal, nominal_end), (limited, limited_end) = paths[False], paths[True]
+    assert nominal >= 0.25 * CFG["avoidance.margin_m"] - 1e-3 and nominal < 0.5 * CFG["avoidance.margin_m"]
+    assert limited >= 0.5 * CFG["avoidance.margin_m"] - 1e-3
+    assert limited_end > nominal_end

@@ -14,7 +14,7 @@ import math
 from host.control.base import RefPoint, wrap_angle
 from host.planner.corridor import CorridorQueries
 from host.planner.detour import Hold, prepare_shapes
-from host.planner.detour_planning import WIDEN_M, AvoidanceEvent, DetourPlanning
+from host.planner.detour_planning import AT_LIMIT_RATE, WIDEN_M, AvoidanceEvent, DetourPlanning
 from host.planner.obstacles import Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
 from host.planner.sonar_focus import SonarFocus
@@ -69,6 +69,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
             self.mode = "track"
         self.stopped: str | None = None
         self.clock_rate = 1.0  # the reference clock's rate (session.py): below 1, the wheels are at their limit
+        self.wheels_limited = False  # whether they have been, once, in this run
         self.obstacles: list[Obstacle] = []
         self.events: list[AvoidanceEvent] = []
         self.latest: dict[int, float | None] = {}
@@ -103,6 +104,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         return isinstance(self.trajectory, StationarySweep) and t < self.t0 + self.trajectory.duration_s
 
     def update(self, t: float, pose, sonar_sensor: int | None, sonar_cm: int | None, new_reading: bool) -> None:
+        self.wheels_limited = self.wheels_limited or self.clock_rate < AT_LIMIT_RATE
         if self._pending is not None:
             self._finish_plan(t)
         if self.mode == "sweep" and not self.sweeping(t):

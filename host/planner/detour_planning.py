@@ -16,6 +16,11 @@ WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to ne
 # the margin (the abeam offset keeps all of it, and the estimates' uncertainty): the whole margin
 # lengthens the paper's detours past its 11 s (11.05-11.08 s in two of six nominal runs).
 KEEP_OUT_MARGIN_FRACTION = 0.25
+# A robot whose wheels have once been at their limit in the run (the reference's clock slowed:
+# a weak motor) keeps this part instead. It lags its reference and has no headroom to catch up
+# sideways, so it comes down behind an obstacle closer than planned; it cannot keep the track's
+# time anyway. On the paper's track the nominal robot never reaches its limit.
+LIMITED_KEEP_OUT_MARGIN_FRACTION = 0.5
 # Below this rate the reference's clock is slowed by the wheels (governor.py): they have no
 # headroom to catch up with a reference that steps sideways.
 AT_LIMIT_RATE = 0.98
@@ -111,7 +116,8 @@ class DetourPlanning:
                                 f"{self.max_offset:g} m")
             return
         n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
-        keep_clear = (s_obs, side * lat_obs, obstacle.radius_m + self.r_robot + self.margin * KEEP_OUT_MARGIN_FRACTION)
+        keep_out = LIMITED_KEEP_OUT_MARGIN_FRACTION if self.wheels_limited else KEEP_OUT_MARGIN_FRACTION
+        keep_clear = (s_obs, side * lat_obs, obstacle.radius_m + self.r_robot + self.margin * keep_out)
         passing = self._avoiding
         keep_below = None
         if passing is not None and passing is not obstacle and side != self._side and self.mode == "detour":
