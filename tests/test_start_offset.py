@@ -60,7 +60,8 @@ def test_the_commanded_motion_finds_the_zero_where_a_polynomial_cannot_follow(ji
     for seed in range(30):
         phase = random.Random(300 + seed).random()
         t, command, counts = commanded_staircase(phase, jitter, seed, gain, dead_zone)
-        commanded.append(commanded_zero(t, counts, t, command, TIME_CONSTANT_S, DELAYS) - (phase - 0.5))
+        commanded.append(commanded_zero(t, counts[:, None], t, command[:, None], TIME_CONSTANT_S, DELAYS)[0]
+                         - (phase - 0.5))
         polynomial.append(fitted_zero(t, counts, ONSETS) - (phase - 0.5))
         first.append(counts[0] - (phase - 0.5))
     rms, poly_rms, first_rms = (float(np.sqrt(np.mean(np.square(e)))) for e in (commanded, polynomial, first))
@@ -194,3 +195,38 @@ def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count(noise):
     first_rms = math.sqrt(sum(e * e for e in first_errors) / len(first_errors))
     # Noiseless, the readings at rest say little (above): the gain is small on a straight line.
     assert found_rms < 0.3 and found_rms < (0.6 if noise else 1.0) * first_rms, (found_rms, first_rms)
+
+
+def test_on_the_paper_run_the_commanded_motion_beats_the_polynomial(monkeypatch):
+    # The two-obstacle run weaves from the start: there the commands tell the fit what the
+    # polynomial cannot follow. Both fits on the same kept counts, against the emulator's phase;
+    # a session that gave the wheels each other's commands would lose most of the gain.
+    import host.control.session as session_module
+    from host.eval.avoidance_runs import avoidance_run
+
+    made = []
+
+    class Kept(StartOffset):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
+    monkeypatch.setattr(session_module, "StartOffset", Kept)
+    phases = []
+    connect = Link.connect
+
+    def connect_and_note(link, *args, **kwargs):
+        result = connect(link, *args, **kwargs)
+        phases.append(link.port.emulator._encoder_phase)  # noqa: SLF001 - the truth, for the comparison only
+        return result
+
+    monkeypatch.setattr(Link, "connect", connect_and_note)
+    commanded, polynomial = [], []
+    for seed in range(1, 9):
+        record = avoidance_run("two_obstacles", seed, False, ROBOT, CFG)["record"]
+        offset, ideal = made[-1], [p - 0.5 - f for p, f in zip(phases[-1], record.encoder_first_counts)]
+        assert offset.shift_counts == offset.fit(use_commands=True)
+        commanded += [z - i for z, i in zip(offset.fit(use_commands=True), ideal)]
+        polynomial += [z - i for z, i in zip(offset.fit(use_commands=False), ideal)]
+    rms, poly_rms = (math.sqrt(sum(e * e for e in errors) / len(errors)) for errors in (commanded, polynomial))
+    assert rms < 0.8 * poly_rms, (rms, poly_rms)

@@ -41,6 +41,7 @@ class RunRecord:
     planner_us: list = field(default_factory=list)
     encoder_first_counts: tuple | None = None
     encoder_zero_counts: tuple | None = None  # each encoder's fitted sub-count zero (start_offset.py)
+    start_offset_us: float | None = None  # what the fit cost, in the one cycle that made it
 
 
 class ControlSession:
@@ -117,7 +118,9 @@ class ControlSession:
                 raise LinkError(f"telemetry from {link.name} stopped")
             t = sample.t_mcu_s - t0
             pose = odometry.update(sample.counts, sample.t_mcu_s)
+            fit_start = time.perf_counter()
             if start_offset.add(t, sample.counts):
+                record.start_offset_us = (time.perf_counter() - fit_start) * 1e6
                 zero = start_offset.shift_counts
                 record.encoder_first_counts = tuple(first.counts)
                 record.encoder_zero_counts = tuple(c + z for c, z in zip(first.counts, zero))

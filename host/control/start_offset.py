@@ -15,9 +15,9 @@ the commands asked for:
 
 P is the travel of the nominal motor (a first-order lag) under the commanded speeds, Q the same
 under their signs; g takes up a motor stronger or weaker than its model, h a dead zone wider or
-narrower, and the delay d is searched on a grid. b is the zero. On the paper's two-obstacle run
-(12 seeds) its error is 0.21 count RMS nominal and 0.16 under the combined disturbances, against
-0.29 and 0.17 for a polynomial moving off at a searched onset,
+narrower, and the delay d, one for the three wheels, is searched on a grid. b is the zero. On the
+paper's two-obstacle run (12 seeds) its error is 0.21 count RMS nominal and 0.15 under the
+combined disturbances, against 0.29 and 0.17 for a polynomial moving off at a searched onset,
 
     c(t) = b + A tau^2 + B tau^3,   tau = max(0, t - t_on),
 
@@ -38,7 +38,11 @@ ONSET_SPAN_S = 0.3  # the wheels started at most this long before that (0.01 s g
 REST_KEPT_S = 0.3  # and of the time at rest before the onset, this much is fitted
 ONSET_STEP_S = 0.01
 DELAY_STEP_S = 0.005  # the commands' delay is searched in these steps
+# and up to this (or prediction.max_delay_s, if less): the round trip under the evaluation's
+# 60 +- 20 ms each way is 0.14-0.16 s; the fits chose at most 0.165 s. It bounds the fit's cost.
+MAX_COMMAND_DELAY_S = 0.3
 COMMAND_GRID_S = 0.0025  # the commanded travel is integrated on this grid
+MAX_FITTED_SAMPLES = 200  # a faster telemetry than 15 ms is thinned to this many: the cost stays bounded
 MAX_SHIFT_COUNTS = 1.5  # a larger answer means the fit does not describe the start: ignored
 
 
@@ -51,7 +55,7 @@ class StartOffset:
     def __init__(self, window_s: float, time_constant_s: float | None = None, max_delay_s: float = 0.5):
         self.window_s = window_s
         self.time_constant_s = time_constant_s
-        self.delays_s = np.arange(0.0, max_delay_s + DELAY_STEP_S / 2, DELAY_STEP_S)
+        self.delays_s = np.arange(0.0, min(max_delay_s, MAX_COMMAND_DELAY_S) + DELAY_STEP_S / 2, DELAY_STEP_S)
         self._cmd_t: list[float] = []
         self._cmd: list[tuple[float, float, float]] = []
         self._t: list[float] = []
@@ -94,50 +98,73 @@ class StartOffset:
         if t_s < self._t_moved + self.window_s:
             return False
         self.done = True
-        t, c = np.array(self._t), np.array(self._counts, dtype=float)
-        grid = np.arange(max(t[0], self._t_moved - ONSET_SPAN_S), self._t_moved + ONSET_STEP_S / 2, ONSET_STEP_S)
-        # Plain floats (_best_intercept): numpy scalars would slow every later step of the observers.
-        if self._cmd:
-            ct, cu = np.array(self._cmd_t), np.array(self._cmd)
-            shift = [commanded_zero(t, c[:, i], ct, cu[:, i], self.time_constant_s, self.delays_s)
-                     for i in range(3)]
-        else:
-            shift = [fitted_zero(t, c[:, i], grid) for i in range(3)]
-        self.shift_counts = tuple(s if abs(s) <= MAX_SHIFT_COUNTS else 0.0 for s in shift)
+        self.shift_counts = self.fit(use_commands=bool(self._cmd))
         return True
+
+    def fit(self, use_commands: bool) -> tuple[float, float, float]:
+        """Each wheel's zero less its first reading from what was kept: by the commanded motion
+        or by the polynomial (both offered for comparison; `add` takes the first it can)."""
+        t, c = np.array(self._t), np.array(self._counts, dtype=float)
+        if len(t) > MAX_FITTED_SAMPLES:
+            keep = np.unique(np.linspace(0, len(t) - 1, MAX_FITTED_SAMPLES).astype(int))
+            t, c = t[keep], c[keep]
+        if use_commands:
+            shift = commanded_zero(t, c, np.array(self._cmd_t), np.array(self._cmd), self.time_constant_s,
+                                   self.delays_s)
+        else:
+            grid = np.arange(max(t[0], self._t_moved - ONSET_SPAN_S), self._t_moved + ONSET_STEP_S / 2, ONSET_STEP_S)
+            shift = [fitted_zero(t, c[:, i], grid) for i in range(3)]
+        # Plain floats: numpy scalars would slow every later step of the observers that use them.
+        return tuple(float(s) if abs(s) <= MAX_SHIFT_COUNTS else 0.0 for s in shift)
 
 
 def fitted_zero(t: np.ndarray, counts: np.ndarray, onsets: np.ndarray) -> float:
     """b of the best least-squares fit of counts = b + A tau^2 + B tau^3, tau = max(0, t - t_on),
     over the onsets t_on given."""
-    tau = np.maximum(0.0, t[None, :] - onsets[:, None])                # (onsets, samples)
-    x = np.stack([np.ones_like(tau), tau ** 2, tau ** 3], axis=2)      # (onsets, samples, 3)
-    return _best_intercept(x, counts)
+    intercepts, sse = _best_fits(_polynomial_columns(t, onsets), counts)
+    return float(intercepts[int(np.argmin(sse))])
 
 
 def commanded_zero(t: np.ndarray, counts: np.ndarray, cmd_t: np.ndarray, cmd_counts_s: np.ndarray,
-                   time_constant_s: float, delays_s: np.ndarray) -> float:
-    """b of the best least-squares fit of counts = b + g P(t) + h Q(t) over the delays given, P
-    the travel of a first-order lag (time_constant_s) driven by the commanded speeds, each held
-    from its cmd_t plus the delay, and Q the same for their signs: g takes up a motor gain other
-    than the nominal map's, h a dead zone wider or narrower than it."""
+                   time_constant_s: float, delays_s: np.ndarray) -> np.ndarray:
+    """Each wheel's b of the least-squares fits of counts[:, i] = b + g P(t - d) + h Q(t - d), P the
+    travel of a first-order lag (time_constant_s) driven by the wheel's commanded speeds
+    cmd_counts_s[:, i], each held from its cmd_t, and Q the same for their signs: g takes up a
+    motor gain other than the nominal map's, h a dead zone wider or narrower than it. The delay d
+    is the one of delays_s that fits the three wheels best together: one link carries them all
+    (fitted per wheel, d traded off against h, 15 to 165 ms on one run)."""
     step = COMMAND_GRID_S
-    grid = np.arange(cmd_t[0], t[-1] + step / 2, step)
-    speed = cmd_counts_s[np.maximum(np.searchsorted(cmd_t, grid, side="right") - 1, 0)]
+    grid = np.arange(cmd_t[0], t[-1] + step, step)
+    held = cmd_counts_s[np.maximum(np.searchsorted(cmd_t, grid, side="right") - 1, 0)]   # (grid, wheels)
     alpha = 1.0 - np.exp(-step / time_constant_s)
-    # A time-invariant lag at rest before the first command: delayed commands give the same
-    # travel, delayed, so it is integrated once and read at t - d for every delay.
     at = (t[None, :] - delays_s[:, None]).ravel()
-    travel = [np.interp(at, grid, np.cumsum(lfilter([alpha], [1.0, alpha - 1.0], u)) * step, left=0.0)
-              .reshape(len(delays_s), len(t)) for u in (speed, np.sign(speed))]
-    x = np.stack([np.ones_like(travel[0]), *travel], axis=2)                            # (delays, samples, 3)
-    return _best_intercept(x, counts)
+    sse = np.zeros(len(delays_s))
+    intercepts = []
+    for wheel in range(counts.shape[1]):
+        columns = []
+        for u in (held[:, wheel], np.sign(held[:, wheel])):
+            # The exact lag of a command held over each step, its travel by the trapezoid; at rest
+            # before the first command, so a delayed input's travel is this one delayed: made once
+            # and read at t - d for every delay.
+            speed = lfilter([0.0, alpha], [1.0, alpha - 1.0], u)
+            travel = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]))]) * step
+            columns.append(np.interp(at, grid, travel, left=0.0).reshape(len(delays_s), len(t)))
+        x = np.stack([np.ones_like(columns[0]), *columns], axis=2)                       # (delays, samples, 3)
+        b, wheel_sse = _best_fits(x, counts[:, wheel])
+        intercepts.append(b)
+        sse += wheel_sse
+    return np.array(intercepts)[:, int(np.argmin(sse))]
 
 
-def _best_intercept(x: np.ndarray, counts: np.ndarray) -> float:
-    """The intercept of the best of a batch of least-squares fits (the least residual)."""
+def _polynomial_columns(t: np.ndarray, onsets: np.ndarray) -> np.ndarray:
+    tau = np.maximum(0.0, t[None, :] - onsets[:, None])                # (onsets, samples)
+    return np.stack([np.ones_like(tau), tau ** 2, tau ** 3], axis=2)   # (onsets, samples, 3)
+
+
+def _best_fits(x: np.ndarray, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The intercepts and the residual sums of squares of a batch of least-squares fits."""
     xtx = np.einsum("gsi,gsj->gij", x, x) + 1e-9 * np.eye(x.shape[2])
     xty = np.einsum("gsi,s->gi", x, counts)
     coef = np.linalg.solve(xtx, xty[..., None])[..., 0]
     sse = np.sum((np.einsum("gsi,gi->gs", x, coef) - counts[None, :]) ** 2, axis=1)
-    return float(coef[int(np.argmin(sse)), 0])
+    return coef[:, 0], sse
