@@ -209,9 +209,6 @@ class Link:
                 if ident.protocol_version != fr.PROTOCOL_VERSION:
                     raise LinkError(f"{self.name} speaks protocol version {ident.protocol_version}; "
                                     f"this host speaks version {fr.PROTOCOL_VERSION} (update the firmware or the host)")
-                # The MCU keeps the ping order of the session before, which a killed run may have
-                # left focused on a few sensors: every session starts from every sensor in turn.
-                self.set_sonar_order(msg.all_round_order(len(ident.sonar_angles_deg)))
                 return ident
         raise LinkError(f"no answer from {self.name} within {attempts * timeout_s:g} s "
                         "(is the robot on, the port right, the baud rate right?)")

@@ -52,7 +52,7 @@ def test_drive_in_lockstep_writes_log_and_plot(tmp_path):
     report = json.loads(result.stdout)
     assert report["collisions"] == 0
     # Open loop, each leg starts and ends with a step of wheel speed, and the wheels slip on the
-    # floor at each: 0.55-1.1 cm over seeds 1-12 at 0.3 m/s (0.07-0.53 cm at 0.1 m/s).
+    # floor at each: 0.55-1.07 cm over seeds 1-12 at 0.3 m/s (0.07-0.53 cm at 0.1 m/s).
     assert report["error_odometry_vs_truth_m"] < 0.015
     assert report["error_truth_vs_commanded_m"] < 0.06
     rows = [json.loads(line) for line in log.read_text().splitlines()]

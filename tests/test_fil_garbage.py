@@ -47,8 +47,7 @@ def hostile():
     link = Link.open(FIRMWARE.url("empty", seed=4))
     emu = link.port.emulator
     ident = link.connect()
-    # The Link numbers its first command 1; the handshake sends every sensor in turn after it.
-    identify_bytes = msg.encode_identify(1) + msg.encode_sonar_order(2, msg.all_round_order(len(ident.sonar_angles_deg)))
+    identify_bytes = msg.encode_identify(1)  # the Link numbers its first command 1
     attack = _hostile_bytes()
     start = emu.now
     for i in range(0, len(attack), 50):  # as a noisy radio would deliver it, in bursts
@@ -60,8 +59,7 @@ def hostile():
     again = link.connect(attempts=1)
     link.request_stats()
     stats = link.wait_for(dict, 1.0)
-    sent = identify_bytes + attack + msg.encode_identify(3) + msg.encode_sonar_order(4, msg.all_round_order(6)) \
-        + msg.encode_stats(5)
+    sent = identify_bytes + attack + msg.encode_identify(2) + msg.encode_stats(3)
     yield SimpleNamespace(link=link, emu=emu, fw=emu.firmware, ident=ident, again=again, stats=stats,
                           samples=samples, expected=_expected_counters(sent), start=start)
     link.close()

@@ -123,5 +123,4 @@ def test_encoder_edges_are_decoded_without_an_illegal_transition(run):
     assert run.emu.plant.distance_m > 0.05
     # At rest now: the MCU's cumulative counts are the plant's, edge for edge.
     assert run.samples[-1].counts == run.emu._encoder_counts()
-    # IDENTIFY, the handshake's SONAR_ORDER, the SETs, STATS
-    assert run.stats["frames_ok"] == 1 + 1 + SETS + 1 and run.stats["crc_errors"] == 0 and run.stats["junk_bytes"] == 0
+    assert run.stats["frames_ok"] == 1 + SETS + 1 and run.stats["crc_errors"] == 0 and run.stats["junk_bytes"] == 0

@@ -70,33 +70,11 @@ def test_a_session_sends_the_order_on_a_change_and_once_a_second_never_flickerin
     monkeypatch.setattr(Link, "set_sonar_order", spy)
     emu, record, planner = run_world("two_obstacles")
     all_round = tuple(range(6))
-    assert sent[0][1] == all_round  # the connect starts from every sensor in turn
-    session = sent[1:]
-    assert session[0][1] == all_round and session[-1][1] == all_round  # at the start (at rest), restored at the end
+    assert sent[0][1] == all_round and sent[-1][1] == all_round  # at the start (at rest), restored at the end
     assert emu.firmware.sonar_order == all_round
-    driving = session[1:-1]
+    driving = sent[1:-1]
     assert driving and all(order != all_round for _, order in driving)
     changes = sum(a[1] != b[1] for a, b in zip(driving, driving[1:]))
     assert changes <= 10, driving  # the lead changes as a detour turns out and back: four each on this track
     duration = record.rows[-1]["t_s"]
     assert len(driving) <= changes + duration / 1.0 + 2
-
-
-def test_a_connect_starts_from_every_sensor_in_turn():
-    # A killed run leaves the MCU pinging a few sensors; the next session's handshake restores all.
-    from host.link import Link
-
-    link = Link.open("emu://empty?seed=1")
-    try:
-        link.connect()
-        emu = link.port.emulator
-        link.set_sonar_order((0, 1))
-        for _ in range(10):  # the frame's way down at 9600 baud
-            link.next_sample(0.2)
-        assert emu.firmware.sonar_order == (0, 1)
-        link.connect()
-        for _ in range(10):
-            link.next_sample(0.2)
-        assert emu.firmware.sonar_order == tuple(range(6))
-    finally:
-        link.close()

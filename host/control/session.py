@@ -60,8 +60,8 @@ class ControlSession:
         self.on_sample, self.on_progress = on_sample, on_progress
         self.start_offset_window_s = cfg["estimation.start_offset_window_s"]
         self._kinematics = Kinematics(robot)
-        # What the MCU was last told to ping. None: not known (the handshake sent every sensor in
-        # turn, but a link may be handed over already connected), so the first is sent.
+        # What the MCU was last told to ping. None: not known, as the MCU keeps the order of the
+        # session before (one that was killed may not have restored it), so the first is sent.
         self._all_round = all_round_order(len(robot.sonar.angles_rad))
         self.sonar_order, self._order_sent_at = None, -math.inf
 
