@@ -197,34 +197,17 @@ def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count(noise):
     assert found_rms < 0.3 and found_rms < (0.6 if noise else 1.0) * first_rms, (found_rms, first_rms)
 
 
-def test_on_the_paper_run_the_commanded_motion_beats_the_polynomial(monkeypatch):
+def test_on_the_paper_run_the_commanded_motion_beats_the_polynomial():
     # The two-obstacle run weaves from the start: there the commands tell the fit what the
     # polynomial cannot follow. Both fits on the same kept counts, against the emulator's phase;
     # a session that gave the wheels each other's commands would lose most of the gain.
-    import host.control.session as session_module
     from host.eval.avoidance_runs import avoidance_run
 
-    made = []
-
-    class Kept(StartOffset):
-        def __init__(self, *args, **kwargs):
-            super().__init__(*args, **kwargs)
-            made.append(self)
-
-    monkeypatch.setattr(session_module, "StartOffset", Kept)
-    phases = []
-    connect = Link.connect
-
-    def connect_and_note(link, *args, **kwargs):
-        result = connect(link, *args, **kwargs)
-        phases.append(link.port.emulator._encoder_phase)  # noqa: SLF001 - the truth, for the comparison only
-        return result
-
-    monkeypatch.setattr(Link, "connect", connect_and_note)
     commanded, polynomial = [], []
     for seed in range(1, 9):
-        record = avoidance_run("two_obstacles", seed, False, ROBOT, CFG)["record"]
-        offset, ideal = made[-1], [p - 0.5 - f for p, f in zip(phases[-1], record.encoder_first_counts)]
+        run = avoidance_run("two_obstacles", seed, False, ROBOT, CFG)
+        record, offset = run["record"], run["record"].start_offset
+        ideal = [z - f for z, f in zip(run["encoder_zero_truth"], record.encoder_first_counts)]
         assert offset.shift_counts == offset.fit(use_commands=True)
         commanded += [z - i for z, i in zip(offset.fit(use_commands=True), ideal)]
         polynomial += [z - i for z, i in zip(offset.fit(use_commands=False), ideal)]

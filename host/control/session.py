@@ -41,7 +41,7 @@ class RunRecord:
     planner_us: list = field(default_factory=list)
     encoder_first_counts: tuple | None = None
     encoder_zero_counts: tuple | None = None  # each encoder's fitted sub-count zero (start_offset.py)
-    start_offset_us: float | None = None  # what the fit cost, in the one cycle that made it
+    start_offset: StartOffset | None = None  # the fit itself: what it kept, and what it cost (fit_us)
 
 
 class ControlSession:
@@ -103,6 +103,7 @@ class ControlSession:
         t0 = last = first.t_mcu_s
         start_offset = StartOffset(self.start_offset_window_s, self.robot.motor.time_constant_s, self.delay.max_s)
         start_offset.add(0.0, first.counts)
+        record.start_offset = start_offset
         zero = (0.0, 0.0, 0.0)  # each encoder's zero less its first reading, in counts, once known
         m = Measurement(0.0, 0.0, tuple(c * mpc for c in first.counts), self.origin, self.delay.initial_s)
         self.controller.reset(m)
@@ -118,9 +119,7 @@ class ControlSession:
                 raise LinkError(f"telemetry from {link.name} stopped")
             t = sample.t_mcu_s - t0
             pose = odometry.update(sample.counts, sample.t_mcu_s)
-            fit_start = time.perf_counter()
             if start_offset.add(t, sample.counts):
-                record.start_offset_us = (time.perf_counter() - fit_start) * 1e6
                 zero = start_offset.shift_counts
                 record.encoder_first_counts = tuple(first.counts)
                 record.encoder_zero_counts = tuple(c + z for c, z in zip(first.counts, zero))

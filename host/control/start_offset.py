@@ -28,6 +28,8 @@ equations (numpy), done once.
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from scipy.signal import lfilter
 
@@ -61,6 +63,7 @@ class StartOffset:
         self._t: list[float] = []
         self._counts: list[tuple[int, int, int]] = []
         self.shift_counts: tuple[float, float, float] | None = None  # zero minus first reading, per wheel
+        self.fit_us: float | None = None  # what the fit cost, in the one cycle that made it
         self.done = window_s <= 0.0
         self._first: tuple[int, int, int] | None = None
         self._t_moved: float | None = None
@@ -98,7 +101,9 @@ class StartOffset:
         if t_s < self._t_moved + self.window_s:
             return False
         self.done = True
+        start = time.perf_counter()
         self.shift_counts = self.fit(use_commands=bool(self._cmd))
+        self.fit_us = (time.perf_counter() - start) * 1e6
         return True
 
     def fit(self, use_commands: bool) -> tuple[float, float, float]:
@@ -135,7 +140,7 @@ def commanded_zero(t: np.ndarray, counts: np.ndarray, cmd_t: np.ndarray, cmd_cou
     (fitted per wheel, d traded off against h, 15 to 165 ms on one run)."""
     step = COMMAND_GRID_S
     grid = np.arange(cmd_t[0], t[-1] + step, step)
-    held = cmd_counts_s[np.maximum(np.searchsorted(cmd_t, grid, side="right") - 1, 0)]   # (grid, wheels)
+    held = cmd_counts_s[np.searchsorted(cmd_t, grid, side="right") - 1]   # (grid, wheels); the grid starts at cmd_t[0]
     alpha = 1.0 - np.exp(-step / time_constant_s)
     at = (t[None, :] - delays_s[:, None]).ravel()
     sse = np.zeros(len(delays_s))
