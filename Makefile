@@ -123,6 +123,7 @@ demo: firmware venv
 	$(VPY) tools/protocol_budget.py
 	$(VPY) -m host.cli demo --out out/demo
 	$(VPY) -m host.cli demo --disturbed --out out/demo-disturbed
+	$(VPY) -m host.cli demo --disturbed --room --out out/demo-room
 
 bench: venv
 	$(VPY) tools/bench.py

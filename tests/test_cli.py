@@ -26,6 +26,9 @@ def kiwi(*args, timeout=60):
     (["emulate", "--world", "/nonexistent/world.toml", "--for", "0.1"], "world.toml"),
     (["emulate", "--loss", "2", "--for", "0.1"], "--loss = 2 must be within"),
     (["teleport"], "invalid choice: 'teleport'"),
+    (["run", "--port", "emu://lab", "--room", "no-such-room"], "--room no-such-room: scenarios/no-such-room.toml"),
+    (["run", "--port", "emu://lab", "--room", "empty"], "has no walls or fixtures to range against"),
+    (["eval", "--world", "no-such-room"], "--world no-such-room"),
 ])
 def test_bad_input_is_one_line_and_a_nonzero_exit(args, expect):
     result = kiwi(*args)
@@ -95,3 +98,17 @@ def test_the_disturbed_demo_says_where_odometry_and_the_truth_end(tmp_path):
         assert report["end_error_cm"] > 3.0
         assert f"by odometry {report['odometry_time_s']:.2f} s" in line
         assert f"true end is {report['end_error_cm']:.1f} cm away" in line
+
+
+def test_the_disturbed_demo_in_the_room_ends_where_it_believes(tmp_path):
+    """The same run in a walled room, localized against its walls: the slip no longer leaves the
+    robot short of the end, and the report says how many echoes the localizer took."""
+    result = kiwi("demo", "--disturbed", "--room", "--out", str(tmp_path), timeout=120)
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "demo.json").read_text())["result"]
+    assert report["collisions"] == 0 and report["arrived"]
+    assert report["end_error_cm"] < 3.0
+    assert report["localization"]["echoes_used"] > 100
+    assert abs(report["localization"]["creep"] - 0.03) < 0.01
+    assert all(e <= 2.0 for e in report["rejoin_error_cm"])
+    assert "localization" in result.stdout

@@ -19,6 +19,10 @@ def add_parser(subparsers):
     parser.add_argument("--disturbed", action="store_true",
                         help="add the controller evaluation's combined disturbances (gain -40%%, dead zone, delay, "
                              "encoder noise, slip)")
+    parser.add_argument("--room", action="store_true",
+                        help="the same track and obstacles in a walled 6.5 m x 3 m room "
+                             "(scenarios/two_obstacles_lab.toml), the pose localized against its walls by the sonars "
+                             "(docs/localization.md): what the wheel slip leaves of the odometry is corrected")
     parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc"])
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--out", default="out/demo", help="directory for demo.png and demo.json")
@@ -31,6 +35,7 @@ def run(args) -> int:
     from host.control.config import load_controller_config
     from host.control.session import ControlSession
     from host.eval.cases import DISTURBANCES, make_controller
+    from host.eval.runner import world_map
     from host.link import Link
     from host.planner import trajectory as tr
     from host.planner.avoidance import AvoidancePlanner
@@ -39,7 +44,8 @@ def run(args) -> int:
     sim_device.register()
     robot, cfg = load_robot(), load_controller_config()
     options = {"seed": args.seed, **(DISTURBANCES["combined-40%"].options if args.disturbed else {})}
-    link = Link.open("emu://two_obstacles?" + urllib.parse.urlencode(options))
+    world = "two_obstacles_lab" if args.room else "two_obstacles"
+    link = Link.open(f"emu://{world}?" + urllib.parse.urlencode(options))
     link.connect()
     emulator = link.port.emulator
     track = emulator.world.track
@@ -50,12 +56,16 @@ def run(args) -> int:
     reference = tr.line(length, CRUISE_M_S, accel, step_m=0.1)
     session = ControlSession(link, robot, make_controller(args.controller, robot, cfg), reference, cfg,
                              origin=emulator.plant.pose, emulator=emulator, settle_s=1.0,
+                             wall_map=world_map(world) if args.room else None,
                              planner_factory=lambda path: AvoidancePlanner(robot, cfg, path, CRUISE_M_S, accel))
     try:
         record = session.run()
     finally:
         link.close()
     result = _result(record, session.planner, emulator, robot, track)
+    if record.localizer is not None:
+        loc = record.localizer
+        result["localization"] = dict(echoes_used=loc.used, echoes_left_out=loc.rejected, creep=round(loc.creep, 4))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "demo.json").write_text(json.dumps(dict(result=result, rows=record.rows,
@@ -88,6 +98,8 @@ def _result(record, planner, emulator, robot, track) -> dict:
 
 def _print(result: dict, args) -> None:
     label = "with the combined disturbances" if args.disturbed else "nominal"
+    if args.room:
+        label += ", in a walled room, localized against its walls"
     print(f"the paper's two-obstacle experiment, {args.controller} with avoidance, {label}:")
     if result["time_s"]:
         arrival = f"{result['time_s']:.2f} s"
@@ -103,6 +115,10 @@ def _print(result: dict, args) -> None:
             ("distance from the line after each obstacle", ", ".join(f"{e} cm" for e in result["rejoin_error_cm"])),
             ("collisions", str(result["collisions"])), ("detours", str(result["detours"])),
             ("planning per control cycle", f"{result['planner_us_median']:.0f} us median, {result['planner_us_max']:.0f} us max")]
+    if "localization" in result:
+        loc = result["localization"]
+        rows.append(("localization", f"{loc['echoes_used']} echoes used, {loc['echoes_left_out']} left out, "
+                                     f"wheel creep learnt {100 * loc['creep']:.1f} %"))
     for name, value in rows:
         print(f"  {name:<44}{value}")
 
@@ -130,7 +146,9 @@ def _plot(path, record, planner, emulator, robot) -> None:
     ax.plot([r["true_x_m"] for r in record.rows], [r["true_y_m"] for r in record.rows], color="tab:green", lw=2,
             label="actual path")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlim(-0.5, 4.6)
+    bounds = emulator.world.bounds
+    if bounds is None or not bounds.walls_at_bounds:
+        ax.set_xlim(-0.5, 4.6)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
     ax.set_title("two obstacles on a straight track (paper Fig. 8): FAPC with elliptical detours")

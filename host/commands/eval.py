@@ -21,6 +21,9 @@ def add_parser(subparsers):
     parser.add_argument("--scenarios", default=",".join(SCENARIOS), help=f"comma-separated of {', '.join(SCENARIOS)}")
     parser.add_argument("--disturbances", default=",".join(DISTURBANCES),
                         help=f"comma-separated of {', '.join(DISTURBANCES)}".replace("%", "%%"))
+    parser.add_argument("--world", default="lab",
+                        help="the emulator's world: lab (default; a walled room: the pose is odometry corrected by "
+                             "sonar echoes off its walls), empty (open floor: odometry alone), or a scenario file")
     parser.add_argument("--seeds", type=int, default=3, help="runs per case, seeds 1..N (default 3)")
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
     parser.add_argument("--out", default="out/eval", help="directory for the plots and eval.json")
@@ -40,6 +43,17 @@ def _pick(text: str, known, what: str) -> list[str]:
     return names
 
 
+def _world(name: str) -> str:
+    """The world's name or path, checked before any run starts."""
+    from sim_device.world import WorldError, load_world, scenario_path
+
+    try:
+        load_world(scenario_path(name))
+    except (WorldError, OSError, ValueError) as exc:
+        raise CliError(f"--world {name}: {exc}") from None
+    return name
+
+
 def _job(args):
     import warnings
 
@@ -48,9 +62,9 @@ def _job(args):
     from host.robot import load_robot
 
     warnings.filterwarnings("ignore")
-    controller, scenario, disturbance, seed, robot_path, cfg_path, gains = args
+    controller, scenario, disturbance, seed, robot_path, cfg_path, gains, world = args
     metrics, record, _ = run_case(controller, scenario, disturbance, load_robot(robot_path),
-                                  load_controller_config(cfg_path), seed, gains)
+                                  load_controller_config(cfg_path), seed, gains, world=world)
     return metrics, (record if seed == 1 else None)
 
 
@@ -60,6 +74,7 @@ def run(args) -> int:
     from host.control.config import load_controller_config
     from host.control.pdc import synthesize
     from host.eval.cases import DISTURBANCES, SCENARIOS
+    from host.eval.runner import world_map
     from host.eval.table import aggregate, format_table, plot_paths, ratio_lines
     from host.robot import load_robot
 
@@ -70,8 +85,9 @@ def run(args) -> int:
         raise CliError("--seeds must be 1-50 and --jobs 1-16")
     robot = load_robot(args.robot)
     cfg = load_controller_config(args.controller_config)
+    world = _world(args.world)
     gains = synthesize(robot, cfg)[0] if "pdc" in controllers else None  # the LMIs once, not per run
-    jobs = [(c, s, d, seed, args.robot, args.controller_config, gains)
+    jobs = [(c, s, d, seed, args.robot, args.controller_config, gains, world)
             for s in scenarios for d in disturbances for c in controllers for seed in range(1, args.seeds + 1)]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -87,7 +103,9 @@ def run(args) -> int:
         sys.stderr.write("\n")
     rows = aggregate(results)
     print(format_table(rows))
-    print(f"\nmean of seeds 1-{args.seeds}; cross-track error is the distance of the ground-truth position from the "
+    where = (f"in {world}, localized against its walls" if world_map(world) is not None
+             else f"in {world}, by odometry alone (no walls)")
+    print(f"\n{where}; mean of seeds 1-{args.seeds}; cross-track error is the distance of the ground-truth position from the "
           "reference path; time is when the robot settled within 3 cm of the end (or the run's length).")
     print("\nFAPC against the best baseline (RMS cross-track):")
     for line in ratio_lines(rows, [d for d in disturbances if d.startswith(("combined", "no-slip"))] or disturbances):

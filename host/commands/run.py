@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import json
 
-
 from host.commands import CliError
 from host.commands.common import Progress, add_port_options, finite, open_link
 
@@ -24,6 +23,10 @@ def add_parser(subparsers):
     parser.add_argument("--log", default=None, metavar="FILE", help="write a .jsonl or .csv log of every sample")
     parser.add_argument("--plot", default=None, metavar="FILE.png", help="plot reference, odometry and truth")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    parser.add_argument("--room", default=None, metavar="WORLD",
+                        help="a world file or scenario name of the room the robot is in: the pose is odometry "
+                             "corrected by sonar echoes off its walls and fixtures (docs/localization.md); without "
+                             "an emulator the robot must stand at the world's start pose")
     cloud = parser.add_argument_group("cloud (docs/cloud.md)")
     cloud.add_argument("--cloud", default=None, metavar="URL",
                        help="use the cloud service at URL: route on its roadmap, PDC gains, adaptation")
@@ -64,6 +67,7 @@ def run(args) -> int:
     from host.control.session import ControlSession
     from host.eval.cases import make_controller
     from host.eval.metrics import summarize
+    from host.localization.wall_map import WallMap
     from host.planner.trajectory import TrajectoryError
     from host.robot import load_robot
     from host.runlog import RunLog
@@ -85,14 +89,17 @@ def run(args) -> int:
         log = RunLog(args.log)
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    room = _room(args.room)
     controller = make_controller(args.controller, robot, cfg)
     link = open_link(args, robot)
     emulator = getattr(link.port, "emulator", None)
-    origin = emulator.plant.pose if emulator else (0.0, 0.0, 0.0)
+    start = (room.start.x_m, room.start.y_m, room.start.heading_rad) if room is not None else (0.0, 0.0, 0.0)
+    origin = emulator.plant.pose if emulator else start
     progress = Progress(reference.duration_s + 1.0, f"run {args.controller}")
     session = ControlSession(link, robot, controller, reference, cfg, origin, emulator=emulator,
                              on_sample=lambda row, cmd, m: log.write(_flat(row)),
-                             on_progress=lambda t, end: progress.update(t))
+                             on_progress=lambda t, end: progress.update(t),
+                             wall_map=WallMap.from_world(room) if room is not None else None)
     try:
         record = session.run()
     finally:
@@ -101,8 +108,28 @@ def run(args) -> int:
         link.close()
     result = summarize(record, reference.duration_s)
     result.update(controller=args.controller, trajectory=reference.name, link=link.summary(),
-                  collisions=emulator.collisions if emulator else None, source="ground truth" if emulator else "odometry")
+                  collisions=emulator.collisions if emulator else None,
+                  source="ground truth" if emulator else ("localized" if room is not None else "odometry"))
+    if record.localizer is not None:
+        loc = record.localizer
+        result["localization"] = dict(room=room.source, echoes_used=loc.used, echoes_left_out=loc.rejected,
+                                      echoes_unmapped=loc.unmapped, creep=round(loc.creep, 4))
     return _report(args, result, record, reference, emulator, robot)
+
+
+def _room(name):
+    """The --room world, checked before the link opens; None without one."""
+    from sim_device.world import WorldError, load_world, scenario_path
+
+    if name is None:
+        return None
+    try:
+        room = load_world(scenario_path(name))
+    except (WorldError, OSError) as exc:
+        raise CliError(f"--room {name}: {exc}") from None
+    if not room.segments and not room.circles:
+        raise CliError(f"--room {name}: {room.source} has no walls or fixtures to range against")
+    return room
 
 
 def _run_cloud(args, robot, cfg, speed) -> int:
@@ -146,6 +173,8 @@ def _report(args, result, record, reference, emulator, robot) -> int:
               f"{result['final_error_cm']:.2f} cm ({result['source']}); controller step {result['step_us_median']:.0f} us "
               f"median; {result['saturated']} saturated samples")
         print("  link: " + ", ".join(f"{k} {v}" for k, v in result["link"].items()))
+        if "localization" in result:
+            print("  localization: " + ", ".join(f"{k} {v}" for k, v in result["localization"].items()))
     return 0
 
 

@@ -28,8 +28,11 @@ class Measurement:
     t_s: float
     dt_s: float
     travel_m: tuple[float, float, float]  # cumulative wheel travel from encoder counts
-    pose: tuple[float, float, float]  # odometry (x, y, heading) at t_s
+    pose: tuple[float, float, float]  # odometry (x, y, heading) at t_s, localized when there is a map
     delay_s: float
+    # With a map, the map's frame against the odometry's: a pose the controller works out from
+    # the wheels alone (FAPC's predicted pose) is `to_map(correction, it)` (host/localization).
+    correction: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass
@@ -50,6 +53,22 @@ class Controller(Protocol):
     def shift_travel(self, travel_m) -> None:
         """The measured travel moves by travel_m from now on (the encoders' zero, found after the
         start: host/control/start_offset.py)."""
+
+
+def frame_correction(odometry_pose, localized_pose) -> tuple[float, float, float]:
+    """The rigid move (tx, ty, turn) that takes the odometry pose onto the localized one."""
+    turn = localized_pose[2] - odometry_pose[2]
+    c, s = math.cos(turn), math.sin(turn)
+    return (localized_pose[0] - (c * odometry_pose[0] - s * odometry_pose[1]),
+            localized_pose[1] - (s * odometry_pose[0] + c * odometry_pose[1]), turn)
+
+
+def to_map(correction, pose) -> tuple[float, float, float]:
+    tx, ty, turn = correction
+    if tx == 0.0 and ty == 0.0 and turn == 0.0:
+        return tuple(pose)
+    c, s = math.cos(turn), math.sin(turn)
+    return (tx + c * pose[0] - s * pose[1], ty + s * pose[0] + c * pose[1], pose[2] + turn)
 
 
 def wrap_angle(a: float) -> float:

@@ -15,7 +15,7 @@ One step at sample t_k (docs/control.md maps each line to the paper):
 from __future__ import annotations
 
 from host.control.adaptive_wheel import AdaptiveSettings, AdaptiveWheel
-from host.control.base import Command, Measurement, ReferenceFn
+from host.control.base import Command, Measurement, ReferenceFn, to_map
 from host.control.delay import InputHistory
 from host.control.lyapunov import lyapunov_p
 from host.control.outer_loop import OuterLoop
@@ -93,6 +93,7 @@ class Fapc:
         caps = [tuple(V_LIMIT_FRACTION * min(self.nominal.v_max_m_s, top) for top in pair) for pair in limits]
         horizon = m.delay_s if self.predict else 0.0
         v_pred, pose_pred = self.bank.predict(m.t_s, horizon, self.bank.pose, self._model)
+        pose_pred = to_map(m.correction, pose_pred)
         ref = reference(m.t_s + horizon)
         # The wheels follow the reference model with its time constant: feed the trajectory's
         # velocity forward that much ahead, so the model's output is on time.

@@ -5,12 +5,13 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from host.control.base import Measurement, RefPoint
+from host.control.base import Measurement, RefPoint, frame_correction
 from host.control.delay import DelayEstimate
 from host.control.governor import ReferenceClock
 from host.control.start_offset import StartOffset
 from host.kinematics import Kinematics, Odometry
 from host.link import LinkError
+from host.localization.sonar_ekf import SonarLocalizer
 from host.protocol.messages import all_round_order
 
 SONAR_ORDER_REPEAT_S = 1.0  # the ping order is sent again this often (8 bytes: 0.6 % of the downlink)
@@ -42,11 +43,13 @@ class RunRecord:
     encoder_first_counts: tuple | None = None
     encoder_zero_counts: tuple | None = None  # each encoder's fitted sub-count zero (start_offset.py)
     start_offset: StartOffset | None = None  # the fit itself: what it kept, and what it cost (fit_us)
+    localizer: SonarLocalizer | None = None  # with a map: echoes used and left out, the creep learnt
+    localizer_us: list = field(default_factory=list)  # its cost in each cycle
 
 
 class ControlSession:
     def __init__(self, link, robot, controller, reference, cfg, origin=(0.0, 0.0, 0.0), settle_s: float = 1.0,
-                 emulator=None, on_sample=None, on_progress=None, planner_factory=None):
+                 emulator=None, on_sample=None, on_progress=None, planner_factory=None, wall_map=None):
         self.link, self.robot, self.controller = link, robot, controller
         self.ref_fn, self.path = placed(reference, origin)
         # With avoidance, the planner owns the reference: it starts as the placed track and
@@ -64,6 +67,9 @@ class ControlSession:
         # session before (one that was killed may not have restored it), so the first is sent.
         self._all_round = all_round_order(len(robot.sonar.angles_rad))
         self.sonar_order, self._order_sent_at = None, -math.inf
+        # With a map of the room, the pose is odometry corrected by sonar echoes (host/localization).
+        self.wall_map = wall_map if wall_map is not None and not wall_map.empty else None
+        self.cfg = cfg
 
     def run(self) -> RunRecord:
         record = RunRecord(path=self.path)
@@ -106,6 +112,10 @@ class ControlSession:
         record.start_offset = start_offset
         zero = (0.0, 0.0, 0.0)  # each encoder's zero less its first reading, in counts, once known
         m = Measurement(0.0, 0.0, tuple(c * mpc for c in first.counts), self.origin, self.delay.initial_s)
+        localizer = None
+        if self.wall_map is not None:
+            localizer = record.localizer = SonarLocalizer(self.wall_map, self.robot, self.cfg, self.origin)
+            localizer.predict(0.0, odometry.pose)
         self.controller.reset(m)
         end = self.reference.duration_s + self.settle_s
         # However the planner moves the end (detours, re-plans), a run ends: three times the
@@ -125,8 +135,17 @@ class ControlSession:
                 record.encoder_zero_counts = tuple(c + z for c, z in zip(first.counts, zero))
                 pose = odometry.shift([-z for z in zero])
                 self.controller.shift_travel(tuple(-z * mpc for z in zero))
+            odometry_pose = pose
+            if localizer is not None:
+                start = time.perf_counter()
+                localizer.predict(t, pose)
+                if sample.new_sonar and sample.sonar.distance_cm is not None:
+                    localizer.correct(t, sample.sonar.sensor, sample.sonar.distance_cm / 100.0)
+                pose = localizer.pose
+                record.localizer_us.append((time.perf_counter() - start) * 1e6)
             m = Measurement(t, sample.t_mcu_s - last, tuple((c - z) * mpc for c, z in zip(sample.counts, zero)),
-                            tuple(pose), self.delay.value(link.stats.latencies_s))
+                            tuple(pose), self.delay.value(link.stats.latencies_s),
+                            frame_correction(odometry_pose, pose) if localizer is not None else (0.0, 0.0, 0.0))
             last = sample.t_mcu_s
             # The reference's own time: it slows where the path asks more than the wheels can give
             # (governor.py); the planner lives on it too, so its detours start where the reference is.
@@ -155,6 +174,9 @@ class ControlSession:
             row.update(ref_x_m=ref.x_m, ref_y_m=ref.y_m, ref_t_s=tau)
             if planner is not None:
                 row["mode"] = planner.mode
+            if localizer is not None:
+                row.update(odometry_x_m=odometry_pose[0], odometry_y_m=odometry_pose[1],
+                           odometry_heading_rad=odometry_pose[2], creep=localizer.creep)
             if self.emulator is not None:
                 tx, ty, tphi = self.emulator.plant.pose
                 row.update(true_x_m=tx, true_y_m=ty, true_heading_rad=tphi,

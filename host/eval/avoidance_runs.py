@@ -32,7 +32,8 @@ def rows_at_rejoins(rows, events) -> list[dict]:
     return [rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)] for e in events if e.kind == "rejoined"]
 
 
-def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc") -> dict:
+def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc",
+                  wall_map=None) -> dict:
     """FAPC with avoidance along the x axis from where the world starts the robot; the outcome.
 
     arrived: the run followed its track to the end without a stop (under wheel slip odometry
@@ -52,7 +53,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
         accel = robot.limits.max_accel_m_s2
         session = ControlSession(link, robot, make_controller(controller, robot, cfg),
                                  tr.line(TRACK_LENGTH_M, CRUISE_M_S, accel, step_m=0.1), cfg, origin=emu.plant.pose,
-                                 emulator=emu,
+                                 emulator=emu, wall_map=wall_map,
                                  planner_factory=lambda p: AvoidancePlanner(robot, cfg, p, CRUISE_M_S, accel))
         record = session.run()
     finally:
@@ -66,7 +67,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
                 end_error_cm=100 * math.dist((end["true_x_m"], end["true_y_m"]), goal), rejoin_cm=rejoins,
                 detours=sum(e.kind in ("detour", "chain") for e in planner.events),
                 planner_max_us=max(record.planner_us),
-                events=[e.kind for e in planner.events], record=record,
+                events=[e.kind for e in planner.events], planner_events=list(planner.events), record=record,
                 # Each encoder's unbiased zero (the emulator reads floor(angle + phase)): the truth
                 # the session's fit is compared with.
                 encoder_zero_truth=[p - 0.5 for p in emu._encoder_phase])  # noqa: SLF001
