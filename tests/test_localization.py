@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 
+from device_models import device  # noqa: F401  (the fixture)
+
 from host.control.config import load_controller_config
 from host.eval.runner import run_case
 from host.localization.sonar_ekf import SonarLocalizer
@@ -140,3 +142,32 @@ def test_the_estimate_ends_where_the_robot_stands(controller, robot, cfg):
     odometry = math.hypot(last["odometry_x_m"] - last["true_x_m"], last["odometry_y_m"] - last["true_y_m"])
     localized = math.hypot(last["x_m"] - last["true_x_m"], last["y_m"] - last["true_y_m"])
     assert localized < 0.015 < 0.02 < odometry
+
+
+def test_the_real_firmware_feeds_the_localizer_as_the_model_does(device, robot, cfg):
+    """The line under the 3 % slip and a weak motor, in the lab, against the Python device model
+    and against the AVR image under simavr: the sonar schedule, the echo's cm and its counter as
+    the firmware makes them bring the robot to the true end, where odometry alone misses it."""
+    from host.control.session import ControlSession
+    from host.eval.cases import SCENARIOS, make_controller
+    from host.eval.metrics import summarize
+    from host.eval.runner import world_map
+    from host.link import Link
+
+    ends = {}
+    for wall_map in (world_map("lab"), None):
+        link = Link.open(device.url("lab", seed=1, slip_fraction=0.03, gain=0.6))
+        try:
+            link.connect(timeout_s=2.0)
+            emu = link.port.emulator
+            reference = SCENARIOS["line"]()
+            session = ControlSession(link, robot, make_controller("fapc", robot, cfg), reference, cfg,
+                                     origin=emu.plant.pose, emulator=emu, wall_map=wall_map)
+            record = session.run()
+        finally:
+            link.close()
+        ends[wall_map is not None] = summarize(record, reference.duration_s)["final_error_cm"]
+        if wall_map is not None:
+            assert record.localizer.used > 150
+            assert record.localizer.creep == pytest.approx(0.03, abs=0.01)
+    assert ends[True] < 1.5 and ends[False] > 4.0
