@@ -34,10 +34,13 @@ def cfg():
 def test_the_host_expects_what_the_emulator_reads(name, agreeing, cfg):
     """Two models written apart agree within a millimetre at random poses: the lab (walls only)
     everywhere, the room with its table and pillars nearly everywhere (the emulator casts seven
-    rays, so near a corner or a pillar's edge it can meet another surface than the host's rays)."""
+    rays, so near a corner or a pillar's edge it can meet another surface than the host's rays).
+    The host assumes the emulator's incidence limit; it also leaves out echoes near that limit
+    (trusted_incidence_deg), which this comparison does not."""
     world = load_world(scenario_path(name))
+    sonar = SonarArray.from_robot_toml(ROBOT_TOML)
     incidence = cfg["localization.max_incidence_deg"]
-    sonar = SonarArray.from_robot_toml(ROBOT_TOML, max_incidence_deg=incidence)
+    assert incidence == sonar.max_incidence_deg
     wall_map = WallMap.from_world(world)
     rng = random.Random(7)
     close = total = 0
@@ -59,6 +62,58 @@ def test_the_host_expects_what_the_emulator_reads(name, agreeing, cfg):
     assert close / total >= agreeing
 
 
+@pytest.mark.parametrize("reverse", [False, True])
+def test_a_wall_echoes_along_its_normal_whichever_way_it_is_drawn(reverse):
+    """A wall 1 m ahead, square to the sensor: the echo is the perpendicular distance, from its
+    normal ray, whether the segment runs left to right or right to left; turned 20 degrees (the
+    normal outside the 5.5-degree half cone) it comes along the cone's edge nearest to it."""
+    wall = (1.0, 2.0, 1.0, -2.0) if reverse else (1.0, -2.0, 1.0, 2.0)
+    wall_map = WallMap((wall,))
+    half = math.radians(5.5)
+    assert wall_map.expected_range(0.0, 0.0, 0.0, half, 3.0, 0.5) == pytest.approx(1.0, abs=1e-12)
+    assert wall_map.expected_range(0.0, 0.0, math.radians(20.0), half, 3.0, 0.5) == pytest.approx(
+        1.0 / math.cos(math.radians(14.5)), abs=1e-12)
+    # Beyond the trusted incidence the reading is left out; beyond the limit there is no echo.
+    assert wall_map.expected_range(0.0, 0.0, math.radians(60.0), half, 3.0, math.cos(math.radians(60.0)),
+                                   math.cos(math.radians(50.0))) is None
+    assert wall_map.expected_range(0.0, 0.0, math.radians(70.0), half, 3.0, math.cos(math.radians(60.0))) is None
+
+
+def test_the_frame_correction_takes_odometry_onto_the_localized_pose():
+    from host.control.base import frame_correction, to_map
+
+    rng = random.Random(5)
+    for _ in range(200):
+        odometry = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-4, 4))
+        localized = (rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-4, 4))
+        correction = frame_correction(odometry, localized)
+        assert to_map(correction, odometry) == pytest.approx(localized, abs=1e-9)
+        # A pose 1 m ahead of the odometry's, in its body frame, stays 1 m ahead of the localized one.
+        ahead = (odometry[0] + math.cos(odometry[2]), odometry[1] + math.sin(odometry[2]), odometry[2])
+        mapped = to_map(correction, ahead)
+        assert mapped == pytest.approx((localized[0] + math.cos(localized[2]), localized[1] + math.sin(localized[2]),
+                                        localized[2]), abs=1e-9)
+
+
+def test_odometry_steps_are_laid_along_the_estimated_heading(robot, cfg):
+    """An odometry that believes it drives along +x, from an estimate turned 0.3 rad: the estimate
+    moves along its own heading, 1 m for the odometry's 1 m (no creep learnt yet)."""
+    loc = SonarLocalizer(WallMap(()), robot, cfg, (0.0, 0.0, 0.3))
+    loc.predict(0.0, (0.0, 0.0, 0.0))
+    loc.predict(1.0, (1.0, 0.0, 0.0))
+    assert loc.pose == pytest.approx((math.cos(0.3), math.sin(0.3), 0.3), abs=1e-12)
+
+
+def test_a_sensor_the_robot_lacks_or_a_nan_moves_nothing(robot, cfg):
+    lab = load_world(scenario_path("lab"))
+    loc = SonarLocalizer(WallMap.from_world(lab), robot, cfg, (lab.start.x_m, lab.start.y_m, 0.0))
+    loc.predict(0.0, loc.pose)
+    before = loc.pose
+    assert not loc.correct(0.0, 6, 1.0)
+    assert not loc.correct(0.0, 0, float("nan"))
+    assert loc.pose == before and loc.used == 0
+
+
 def _drive(robot, cfg, world, creep, obstacle=None, speed_m_s=0.3, seconds=8.0, seed=3):
     """A straight drive along +x in `world`: the odometry reports each step 1 / (1 - creep) long,
     the echoes come from the emulator's sonar model (with its noise) at the true pose they
@@ -71,10 +126,13 @@ def _drive(robot, cfg, world, creep, obstacle=None, speed_m_s=0.3, seconds=8.0, 
     period = robot.link.telemetry_period_s
     c = robot.sonar.speed_of_sound_m_s
     t, next_ping, sensor = 0.0, 0.0, 0
+    moving_errors = []
     while t < seconds:
         true_x = start[0] + speed_m_s * min(t, seconds - 1.0)
         odometry_x = start[0] + (true_x - start[0]) / (1.0 - creep)
         loc.predict(t, (odometry_x, start[1], 0.0))
+        if 2.0 < t < seconds - 1.0:
+            moving_errors.append(loc.pose[0] - true_x)
         if t >= next_ping:
             guess = sonar.read(sensed, true_x, start[1], 0.0, sensor) or 1.0
             taken = max(0.0, t - period / 2 - guess / c)
@@ -85,11 +143,11 @@ def _drive(robot, cfg, world, creep, obstacle=None, speed_m_s=0.3, seconds=8.0, 
             sensor, next_ping = (sensor + 1) % 6, t + robot.sonar.spacing_s
         t += period
     est = loc.pose
+    loc.moving_error_m = sum(moving_errors) / len(moving_errors)
     return loc, math.hypot(est[0] - true_x, est[1] - start[1]), abs(odometry_x - true_x)
 
 
 def test_a_creeping_robot_is_found_by_the_walls(robot, cfg):
-    lab = load_world(scenario_path("lab"))
     lab = world_from_dict({"name": "lab-left", "description": "the lab, started near its west wall",
                            "bounds": {"x_min_m": 0.0, "x_max_m": 5.0, "y_min_m": 0.0, "y_max_m": 3.0,
                                       "walls_at_bounds": True}, "start": {"x_m": 1.0, "y_m": 1.5}})
@@ -98,6 +156,18 @@ def test_a_creeping_robot_is_found_by_the_walls(robot, cfg):
     assert error_m < 0.01
     assert loc.creep == pytest.approx(0.03, abs=0.01)
     assert loc.used > 100
+
+
+def test_late_echoes_are_placed_where_they_were_taken(robot, cfg):
+    """At 0.5 m/s an echo reported half a period and a flight after it was taken is 5-8 mm old:
+    placed at the pose of the frame, the estimate would trail the robot by about that much (6.7
+    mm over these eight drives); placed where it was taken, the trail is within the noise."""
+    lab = world_from_dict({"name": "lab-left", "description": "the lab, started near its west wall",
+                           "bounds": {"x_min_m": 0.0, "x_max_m": 5.0, "y_min_m": 0.0, "y_max_m": 3.0,
+                                      "walls_at_bounds": True}, "start": {"x_m": 1.0, "y_m": 1.5}})
+    trails = [_drive(robot, cfg, lab, creep=0.03, speed_m_s=0.5, seconds=6.0, seed=seed)[0].moving_error_m
+              for seed in range(1, 9)]
+    assert abs(sum(trails) / len(trails)) < 0.0035
 
 
 def test_echoes_off_an_unmapped_obstacle_are_left_out(robot, cfg):
@@ -171,3 +241,10 @@ def test_the_real_firmware_feeds_the_localizer_as_the_model_does(device, robot, 
             assert record.localizer.used > 150
             assert record.localizer.creep == pytest.approx(0.03, abs=0.01)
     assert ends[True] < 1.5 and ends[False] > 4.0
+
+
+def test_the_demo_room_knows_its_walls_not_its_obstacles():
+    world = load_world(scenario_path("two_obstacles_lab"))
+    walls = WallMap.from_world(world, walls_only=True)
+    assert len(walls.segments) == 4 and walls.circles == ()
+    assert len(WallMap.from_world(world).circles) == 2

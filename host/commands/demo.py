@@ -56,7 +56,7 @@ def run(args) -> int:
     reference = tr.line(length, CRUISE_M_S, accel, step_m=0.1)
     session = ControlSession(link, robot, make_controller(args.controller, robot, cfg), reference, cfg,
                              origin=emulator.plant.pose, emulator=emulator, settle_s=1.0,
-                             wall_map=world_map(world) if args.room else None,
+                             wall_map=world_map(world, walls_only=True) if args.room else None,
                              planner_factory=lambda path: AvoidancePlanner(robot, cfg, path, CRUISE_M_S, accel))
     try:
         record = session.run()

@@ -122,6 +122,7 @@ class ControlSession:
         # track's own time plus half a minute, then a safe stop with the reason.
         limit = 3.0 * self.reference.duration_s + 30.0
         planner, clock = self.planner, self.clock
+        n_sensors = len(self.robot.sonar.angles_rad)
         base = planner.reference if planner is not None else self.ref_fn
         while True:
             sample = link.latest_sample(0.5)
@@ -136,10 +137,12 @@ class ControlSession:
                 pose = odometry.shift([-z for z in zero])
                 self.controller.shift_travel(tuple(-z * mpc for z in zero))
             odometry_pose = pose
+            # A reading of a sensor the robot does not have (a corrupt MCU) is nobody's echo.
+            fresh_echo = sample.new_sonar and sample.sonar.sensor is not None and sample.sonar.sensor < n_sensors
             if localizer is not None:
                 start = time.perf_counter()
                 localizer.predict(t, pose)
-                if sample.new_sonar and sample.sonar.distance_cm is not None:
+                if fresh_echo and sample.sonar.distance_cm is not None:
                     localizer.correct(t, sample.sonar.sensor, sample.sonar.distance_cm / 100.0)
                 pose = localizer.pose
                 record.localizer_us.append((time.perf_counter() - start) * 1e6)
@@ -153,7 +156,7 @@ class ControlSession:
             if planner is not None:
                 start = time.perf_counter()
                 planner.clock_rate = clock.rate
-                planner.update(tau, pose, sample.sonar.sensor, sample.sonar.distance_cm, sample.new_sonar)
+                planner.update(tau, pose, sample.sonar.sensor, sample.sonar.distance_cm, fresh_echo)
                 record.planner_us.append((time.perf_counter() - start) * 1e6)
                 end = planner.end_s + self.settle_s
                 record.stopped_by = planner.stopped or "done"  # a stop may be lifted (a repaired route)

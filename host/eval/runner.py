@@ -17,9 +17,10 @@ def case_url(disturbance: str, seed: int, world: str = "empty") -> str:
     return f"emu://{world}?{urllib.parse.urlencode(options)}"
 
 
-def world_map(world: str) -> WallMap | None:
-    """The host's map of a world: what the robot's user knows of the room (None for open floor)."""
-    wall_map = WallMap.from_world(load_world(scenario_path(world)))
+def world_map(world: str, walls_only: bool = False) -> WallMap | None:
+    """The host's map of a world: what the robot's user knows of the room (None for open floor);
+    walls_only: its walls, not its obstacles."""
+    wall_map = WallMap.from_world(load_world(scenario_path(world)), walls_only)
     return None if wall_map.empty else wall_map
 
 

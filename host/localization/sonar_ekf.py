@@ -21,6 +21,9 @@ from host.localization.wall_map import WallMap
 
 _HISTORY = 32  # odometry poses kept to place late echoes: > 0.4 s at a 15 ms period
 _STEP_M, _STEP_RAD = 1e-4, 1e-4  # finite differences of the range model
+# Along one ray a step of 0.1 mm or 0.1 mrad moves the range by at most ~1 mm (3 m away, 60
+# degrees off the normal); more is a jump from one surface to another.
+_EDGE_JUMP_M = 5e-3
 
 
 class SonarLocalizer:
@@ -33,9 +36,10 @@ class SonarLocalizer:
         self.speed_of_sound_m_s = sonar.speed_of_sound_m_s
         self.half_period_s = robot.link.telemetry_period_s / 2.0
         self.cos_max_incidence = math.cos(math.radians(cfg["localization.max_incidence_deg"]))
-        self.travel_sigma = cfg["localization.travel_sigma_fraction"]
-        self.heading_sigma_rad_m = cfg["localization.heading_sigma_rad_per_m"]
-        self.turn_sigma = cfg["localization.turn_sigma_fraction"]
+        self.cos_trusted_incidence = math.cos(math.radians(cfg["localization.trusted_incidence_deg"]))
+        self.travel_sigma = cfg["localization.travel_sigma_m_per_sqrt_m"]
+        self.heading_sigma = cfg["localization.heading_sigma_rad_per_sqrt_m"]
+        self.turn_sigma = cfg["localization.turn_sigma_rad_per_sqrt_rad"]
         self.creep_sigma_per_sqrt_m = cfg["localization.creep_sigma_per_sqrt_m"]
         self.range_sigma_m = cfg["localization.range_sigma_m"]
         self.range_sigma_fraction = cfg["localization.range_sigma_fraction"]
@@ -77,21 +81,30 @@ class SonarLocalizer:
         self.x = np.array([x + keep * wx, y + keep * wy, phi + keep * dphi, creep])
         f = np.eye(4)
         f[0, 2], f[1, 2] = -keep * wy, keep * wx
-        f[0, 3], f[1, 3], f[2, 3] = -wx, -wy, -dphi
+        # The creep scales the step and, through the mid-step heading, turns it.
+        f[0, 3] = -wx + keep * wy * dphi / 2.0
+        f[1, 3] = -wy - keep * wx * dphi / 2.0
+        f[2, 3] = -dphi
+        # Variances grow with the distance driven and the angle turned, not with the number of
+        # steps: the same robot at another telemetry period gets the same uncertainty.
         travel = math.hypot(bx, by)
-        q_xy = (self.travel_sigma * travel) ** 2
-        q_phi = (self.heading_sigma_rad_m * travel + self.turn_sigma * abs(dphi)) ** 2
+        q_xy = self.travel_sigma ** 2 * travel
+        q_phi = self.heading_sigma ** 2 * travel + self.turn_sigma ** 2 * abs(dphi)
         q_creep = self.creep_sigma_per_sqrt_m ** 2 * travel
         self.p = f @ self.p @ f.T + np.diag([q_xy, q_xy, q_phi, q_creep])
 
     def expected_range(self, pose, sensor: int) -> float | None:
         theta = pose[2] + self.angles_rad[sensor]
         sx, sy = pose[0] + self.mount_m * math.cos(theta), pose[1] + self.mount_m * math.sin(theta)
-        return self.map.expected_range(sx, sy, theta, self.half_cone_rad, self.max_range_m, self.cos_max_incidence)
+        return self.map.expected_range(sx, sy, theta, self.half_cone_rad, self.max_range_m, self.cos_max_incidence,
+                                       self.cos_trusted_incidence)
 
     def correct(self, t_s: float, sensor: int, distance_m: float) -> bool:
         """One echo, reported in the sample stamped t_s: corrects the estimate unless the map
         cannot predict it or it falls outside the gate. Returns whether it was used."""
+        if not 0 <= sensor < len(self.angles_rad):
+            self.unmapped += 1
+            return False
         # The echo was measured before its frame: half a telemetry period on average, and the
         # sound's flight out to the reflection.
         lag_s = self.half_period_s + distance_m / self.speed_of_sound_m_s
@@ -105,7 +118,10 @@ class SonarLocalizer:
             moved = list(then)
             moved[k] += step
             h_moved = self.expected_range(moved, sensor)
-            if h_moved is None:
+            # A tiny move that changes the nearest echo by more than it could along one ray is
+            # on an edge between two surfaces (a corner, a pillar's rim): which one answered is
+            # not known, and the slope there would open the gate to anything.
+            if h_moved is None or abs(h_moved - h) > _EDGE_JUMP_M:
                 self.unmapped += 1
                 return False
             jac[k] = (h_moved - h) / step
@@ -113,7 +129,7 @@ class SonarLocalizer:
         innovation = distance_m - h
         ph = self.p @ jac
         s = float(jac @ ph) + sigma * sigma
-        if innovation * innovation > self.gate_sigmas ** 2 * s:
+        if not innovation * innovation <= self.gate_sigmas ** 2 * s:  # a NaN is left out too
             self.rejected += 1
             return False
         gain = ph / s

@@ -21,18 +21,27 @@ class WallMap:
     source: str = "<memory>"
 
     @classmethod
-    def from_world(cls, world) -> "WallMap":
-        """Every fixture of a world file (scenarios/*.toml): its walls, bound walls, polygons and circles."""
+    def from_world(cls, world, walls_only: bool = False) -> "WallMap":
+        """Every fixture of a world file (scenarios/*.toml): its walls, bound walls, polygons and
+        circles; with walls_only, its walls and bound walls alone (the rest are obstacles the
+        robot is to find, not to know)."""
+        if walls_only:
+            segments = [(w.x1_m, w.y1_m, w.x2_m, w.y2_m) for w in world.walls]
+            if world.bounds is not None and world.bounds.walls_at_bounds:
+                segments.extend(world.bounds.segments())
+            return cls(tuple(segments), (), world.source)
         return cls(tuple(world.segments), tuple((c.x_m, c.y_m, c.radius_m) for c in world.circles), world.source)
 
     @property
     def empty(self) -> bool:
         return not self.segments and not self.circles
 
-    def expected_range(self, sx: float, sy: float, theta: float, half_cone_rad: float,
-                       max_range_m: float, cos_max_incidence: float) -> float | None:
+    def expected_range(self, sx: float, sy: float, theta: float, half_cone_rad: float, max_range_m: float,
+                       cos_max_incidence: float, cos_trusted_incidence: float | None = None) -> float | None:
         """The nearest echo (m) a sensor at (sx, sy) looking along theta expects, or None when no
-        fixture echoes within max_range_m (none in the cone, or all met beyond the incidence limit)."""
+        fixture echoes within max_range_m (none in the cone, or all met beyond the incidence
+        limit), or when the nearest echo comes off a surface met further from its normal than
+        the trusted incidence: near the limit whether it echoes at all is a guess."""
         lo, hi = theta - half_cone_rad, theta + half_cone_rad
         angles = [lo, theta, hi]
         for x1, y1, x2, y2 in self.segments:
@@ -49,15 +58,20 @@ class WallMap:
             offset = math.remainder(math.atan2(cy - sy, cx - sx) - theta, math.tau)
             if abs(offset) <= half_cone_rad:
                 angles.append(theta + offset)
-        nearest = math.inf
+        nearest, nearest_cos = math.inf, 1.0
         for a in angles:
-            d = self._first_echo(sx, sy, math.cos(a), math.sin(a), cos_max_incidence)
+            d, cos_incidence = self._first_echo(sx, sy, math.cos(a), math.sin(a), cos_max_incidence)
             if d < nearest:
-                nearest = d
-        return nearest if nearest <= max_range_m else None
+                nearest, nearest_cos = d, cos_incidence
+        if nearest > max_range_m:
+            return None
+        if cos_trusted_incidence is not None and nearest_cos < cos_trusted_incidence:
+            return None
+        return nearest
 
-    def _first_echo(self, sx: float, sy: float, dx: float, dy: float, cos_max: float) -> float:
-        """Distance to the first surface on the ray, if it echoes (met within the incidence limit)."""
+    def _first_echo(self, sx: float, sy: float, dx: float, dy: float, cos_max: float) -> tuple[float, float]:
+        """Distance to the first surface on the ray, if it echoes (met within the incidence
+        limit), and the cosine of the angle it is met at."""
         best, best_cos = math.inf, 0.0
         for x1, y1, x2, y2 in self.segments:
             ex, ey = x2 - x1, y2 - y1
@@ -78,4 +92,4 @@ class WallMap:
             t = b - math.sqrt(disc)
             if 0.0 < t < best:
                 best, best_cos = t, math.sqrt(disc) / r
-        return best if best_cos >= cos_max else math.inf
+        return (best, best_cos) if best_cos >= cos_max else (math.inf, best_cos)
