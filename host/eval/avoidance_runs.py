@@ -11,11 +11,18 @@ TRACK_LENGTH_M = 4.0
 CRUISE_M_S = 0.5  # the two-obstacle experiment's cruise speed (the demo's target figures are at it)
 
 
-def random_world(directory: pathlib.Path, seed: int) -> pathlib.Path:
-    """1-3 circles of radius 0.10-0.20 m within 0.25 m of the line 0 -> 4 m, 1.1-1.8 m apart."""
+# The room of scenarios/two_obstacles_lab.toml, for random worlds with walls.
+ROOM_BOUNDS = dict(x_min_m=-1.0, x_max_m=5.5, y_min_m=-1.5, y_max_m=1.5)
+
+
+def random_world(directory: pathlib.Path, seed: int, room: bool = False) -> pathlib.Path:
+    """1-3 circles of radius 0.10-0.20 m within 0.25 m of the line 0 -> 4 m, 1.1-1.8 m apart;
+    room: inside the walls of the paper's track in a room (ROOM_BOUNDS)."""
     rng = random.Random(seed)
     lines = [f'name = "random{seed}"', 'description = "seeded random obstacles near the line"', "[start]",
              "x_m = 0.0", "y_m = 0.0", "heading_deg = 0.0"]
+    if room:
+        lines += ["[bounds]", *(f"{k} = {v}" for k, v in ROOM_BOUNDS.items()), "walls_at_bounds = true"]
     x = rng.uniform(1.1, 1.6)
     while x < 3.6:
         lines += ["[[circle]]", f"x_m = {x:.2f}", f"y_m = {rng.uniform(-0.25, 0.25):.2f}",
