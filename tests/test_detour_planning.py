@@ -186,3 +186,48 @@ def test_a_robot_once_at_its_wheels_limit_comes_down_behind_an_obstacle_further_
     assert nominal >= 0.25 * CFG["avoidance.margin_m"] - 1e-3 and nominal < 0.5 * CFG["avoidance.margin_m"]
     assert limited >= 0.5 * CFG["avoidance.margin_m"] - 1e-3
     assert limited_end > nominal_end
+
+
+@pytest.mark.parametrize("left_m, right_m, side", [
+    (None, None, 1),     # open floor: both free, the left
+    (1.69, 1.73, 1),     # walls 1.5 m either side: beyond any detour's reach, as free as open floor
+    (1.73, None, 1),
+    (0.9, 1.7, -1),      # something within reach on the left: the right
+    (1.7, 0.9, 1),
+])
+def test_the_sensor_pairs_choose_the_side_only_within_a_detours_reach(left_m, right_m, side):
+    """An obstacle on the line: the paper's comparison of the sensors 60 degrees either side of
+    the motion, counting what lies beyond the widest detour's reach as free (a room's walls once
+    picked the side the obstacle truly leant to, and that detour then widened past its limit)."""
+    p = planner()
+    p._heading = 0.0
+    obstacle = seen(1.6, 0.0, 0.15, 0.2)
+    left, right = p._sensor_towards(math.radians(60)), p._sensor_towards(math.radians(-60))
+    p.latest[left], p.latest[right] = left_m, right_m
+    assert p._choose_side(obstacle, 0.0) == side
+
+
+@pytest.mark.parametrize("x_m, ends_beside", [(3.75, True), (2.0, False)])
+def test_a_detour_that_cannot_rejoin_before_the_end_is_a_safe_stop_there(x_m, ends_beside):
+    """An obstacle whose keep-out covers the end of the track: its detour avoids it but cannot come
+    back to the line, so where the detour ends the run ends in a safe stop with that reason, not
+    in a rejoin 0.3 m beside the end (a random world counted it an arrival). Mid-track, it rejoins."""
+    p = planner()
+    p.obstacles.append(seen(x_m, 0.0, 0.15, x_m - 1.5))
+    start = x_m - 0.15 - p.safety - p.mount + 0.12  # inside the safety distance by more than a ping cycle
+    t = 1.0
+    for k in range(3):
+        p.update(t, (start, 0.0, 0.0), k, None, True)
+        t += 0.015
+    assert p.mode == "detour"
+    assert (p._ends_beside is not None) == ends_beside
+    for x, y in p.planned_path:
+        p.update(t, (x, y, 0.0), None, None, False)
+        t += 0.015
+        if p.mode != "detour":
+            break
+    kinds = [e.kind for e in p.events]
+    if ends_beside:
+        assert kinds[-1] == "stop" and "within the keep-out" in p.stopped and "rejoined" not in kinds
+    else:
+        assert "rejoined" in kinds and p.stopped is None

@@ -78,6 +78,7 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         self._avoiding: Obstacle | None = None
         self._side = 0
         self._planned_need = 0.0
+        self._ends_beside: str | None = None  # the detour under way cannot rejoin before the end: why
         self._planned_for: list[Obstacle] = []   # every obstacle a detour was planned around
         self._offsets: list[tuple[float, float]] = []   # the detour in the track's frame: (s, offset towards _side)
         self._pending = None                             # a detour planned, its speed profile not yet made
@@ -116,6 +117,9 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         # The track's windowed searches (detour planning) look near the last answer: kept with
         # the robot, or on a dense track the first detour would start where the search began.
         self.track.progress(pose)
+        if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s and self._ends_beside:
+            self._stop(t, pose, self._ends_beside)
+            return
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             self.mode = "track"
             self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))

@@ -59,8 +59,12 @@ class CorridorQueries:
         else:
             left = self.latest.get(self._sensor_towards(motion + math.radians(60)))
             right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
-            far = 10.0
-            side = 1 if (left if left is not None else far) >= (right if right is not None else far) else -1
+            # Free beyond the widest detour's reach along the pair's rays is free enough: a wall
+            # 1.5 m aside must not pick the side when either would do.
+            reach = (self.max_offset + self.r_robot + self.margin) / math.sin(math.radians(60)) - self.mount
+            left = reach if left is None else min(left, reach)
+            right = reach if right is None else min(right, reach)
+            side = 1 if left >= right else -1
         return side
 
     def _sensor_towards(self, world_angle: float) -> int:

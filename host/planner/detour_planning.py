@@ -12,6 +12,7 @@ from host.planner.path_geometry import PathIndex
 from host.planner.trajectory import from_path
 
 WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
+ENDS_BESIDE_M = 0.03  # a detour that ends further than this off the track's end does not rejoin it
 # The robot's centre stays out of the obstacle's estimated disc grown by its radius and this part of
 # the margin (the abeam offset keeps all of it, and the estimates' uncertainty): the whole margin
 # lengthens the paper's detours past its 11 s (11.05-11.08 s in two of six nominal runs).
@@ -132,6 +133,12 @@ class DetourPlanning:
                                  keep_below=keep_below)
         s_end = offsets[-1][0]
         self._offsets = offsets
+        # Held up by the keep-out to the very end of the track: the detour cannot come back to
+        # it, and the robot would end beside the end rather than at it.
+        beside = offsets[-1][1]
+        self._ends_beside = None if beside <= ENDS_BESIDE_M else (
+            f"the end of the track is within the keep-out of the obstacle at ({obstacle.x_m:.2f}, "
+            f"{obstacle.y_m:.2f}): its detour ends {beside:.2f} m beside it")
         grid, lateral = np.array(offsets).T
         points = track.points_at(grid, side * lateral)
         # The rest of the track keeps its own points (a straight track needs few).
