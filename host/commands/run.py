@@ -80,6 +80,8 @@ def run(args) -> int:
     if args.plot and not args.plot.lower().endswith(".png"):
         raise CliError(f"--plot {args.plot} must end in .png")
     if args.cloud:
+        if args.room:
+            raise CliError("--room is not used with --cloud yet: the cloud run keeps odometry's pose")
         return _run_cloud(args, robot, cfg, speed)
     try:
         reference = load_reference(args.trajectory or "line", speed, robot)
