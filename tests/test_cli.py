@@ -28,7 +28,7 @@ def kiwi(*args, timeout=60):
     (["teleport"], "invalid choice: 'teleport'"),
     (["run", "--port", "emu://lab", "--room", "no-such-room"], "--room no-such-room: scenarios/no-such-room.toml"),
     (["run", "--port", "emu://lab", "--room", "empty"], "has no walls or fixtures to range against"),
-    (["run", "--port", "emu://lab", "--room", "lab", "--cloud", "http://127.0.0.1:9"], "--room is not used with --cloud"),
+    (["run", "--port", "emu://lab", "--room", "no-such-room", "--cloud", "http://127.0.0.1:9"], "--room no-such-room"),
     (["eval", "--world", "no-such-room"], "--world no-such-room"),
 ])
 def test_bad_input_is_one_line_and_a_nonzero_exit(args, expect):

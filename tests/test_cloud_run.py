@@ -134,3 +134,14 @@ def test_bad_cloud_options_are_one_line(args, words):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and words in lines[0], result.stderr
 
+
+
+def test_on_the_cloud_route_in_a_room_the_pose_is_localized_against_its_walls(service):
+    """The paper's track in a room, routed by the cloud, under the 3 % slip and a weak motor: with
+    --room the run ends at its end, where odometry alone leaves it 12 cm short."""
+    port = "emu://two_obstacles_lab?seed=1&slip_fraction=0.03&gain=0.6"
+    localized = run_json("--port", port, "--cloud", service.url, "--room", "two_obstacles_lab", "--no-pace")
+    alone = run_json("--port", port, "--cloud", service.url, "--no-pace")
+    assert localized["collisions"] == alone["collisions"] == 0
+    assert localized["localization"]["echoes_used"] > 100 and "localization" not in alone
+    assert localized["final_error_cm"] < 3.0 < 8.0 < alone["final_error_cm"]

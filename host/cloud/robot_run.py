@@ -98,6 +98,7 @@ def run_cloud(args, robot, cfg, speed, log):
     from host.commands.common import Progress, open_link
     from host.commands.run import _flat, load_reference
     from host.control.session import ControlSession
+    from host.localization.wall_map import WallMap
 
     if args.adapt == "cloud" and args.controller != "fapc":
         raise CliError("--adapt cloud needs --controller fapc (the cloud estimates the FAPC's rule models)")
@@ -116,8 +117,10 @@ def run_cloud(args, robot, cfg, speed, log):
             reference, factory = load_reference(args.trajectory or "line", speed, robot), None
         link = open_link(args, robot)
         emulator = getattr(link.port, "emulator", None)
+        room = getattr(args, "room_world", None)
         if origin is None:
-            origin = emulator.plant.pose if emulator else (0.0, 0.0, 0.0)
+            start = (room.start.x_m, room.start.y_m, room.start.heading_rad) if room is not None else (0.0, 0.0, 0.0)
+            origin = emulator.plant.pose if emulator else start
         elif emulator is not None and math.dist(emulator.plant.pose[:2], origin[:2]) > 0.05:
             raise CliError(f"the map's start {origin[:2]} is not where the emulated robot stands "
                            f"{tuple(round(v, 3) for v in emulator.plant.pose[:2])}")
@@ -133,7 +136,8 @@ def run_cloud(args, robot, cfg, speed, log):
                 speeds.append(command.info["v_hat"])
 
         session = ControlSession(link, robot, controller, reference, cfg, origin, emulator=emulator,
-                                 on_sample=on_sample, planner_factory=factory)
+                                 on_sample=on_sample, planner_factory=factory,
+                                 wall_map=WallMap.from_world(room) if room is not None else None)
         # The background threads must not hold the loop off for a whole 5 ms GIL slice.
         sys.setswitchinterval(0.0005)
         gc.collect()

@@ -80,8 +80,7 @@ def run(args) -> int:
     if args.plot and not args.plot.lower().endswith(".png"):
         raise CliError(f"--plot {args.plot} must end in .png")
     if args.cloud:
-        if args.room:
-            raise CliError("--room is not used with --cloud yet: the cloud run keeps odometry's pose")
+        args.room_world = _room(args.room)
         return _run_cloud(args, robot, cfg, speed)
     try:
         reference = load_reference(args.trajectory or "line", speed, robot)
@@ -112,11 +111,15 @@ def run(args) -> int:
     result.update(controller=args.controller, trajectory=reference.name, link=link.summary(),
                   collisions=emulator.collisions if emulator else None,
                   source="ground truth" if emulator else ("localized" if room is not None else "odometry"))
+    _localization(result, record, room)
+    return _report(args, result, record, reference, emulator, robot)
+
+
+def _localization(result: dict, record, room) -> None:
     if record.localizer is not None:
         loc = record.localizer
         result["localization"] = dict(room=room.source, echoes_used=loc.used, echoes_left_out=loc.rejected,
                                       echoes_unmapped=loc.unmapped, creep=round(loc.creep, 4))
-    return _report(args, result, record, reference, emulator, robot)
 
 
 def _room(name):
@@ -155,6 +158,7 @@ def _run_cloud(args, robot, cfg, speed) -> int:
     result.update(controller=args.controller, trajectory=reference.name, link=link_summary, cloud=cloud,
                   collisions=emulator.collisions if emulator else None, source="ground truth" if emulator else "odometry",
                   min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator else None)
+    _localization(result, record, args.room_world)
     code = _report(args, result, record, reference, emulator, robot)
     if not args.json:
         loop = cloud["loop"]
