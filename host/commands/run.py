@@ -21,7 +21,7 @@ def add_parser(subparsers):
     parser.add_argument("--speed", type=float, default=None, metavar="M_S", help="cruise speed (default 0.3)")
     parser.add_argument("--controller-config", default=None, metavar="FILE", help="default config/controller.toml")
     parser.add_argument("--log", default=None, metavar="FILE", help="write a .jsonl or .csv log of every sample")
-    parser.add_argument("--plot", default=None, metavar="FILE.png", help="plot reference, odometry and truth")
+    parser.add_argument("--plot", default=None, metavar="FILE.png", help="plot reference, odometry (and the localized pose) and truth")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
     parser.add_argument("--room", default=None, metavar="WORLD",
                         help="a world file or scenario name of the room the robot is in: the pose is odometry "
@@ -196,8 +196,13 @@ def _flat(row: dict) -> dict:
 def _plot(path, record, emulator, robot):
     from host.plot import plot_paths
 
-    paths = {"commanded": record.path, "odometry": [(r["x_m"], r["y_m"]) for r in record.rows]}
+    rows = record.rows
+    if record.localizer is not None:
+        paths = {"commanded": record.path, "localized": [(r["x_m"], r["y_m"]) for r in rows],
+                 "odometry": [(r["odometry_x_m"], r["odometry_y_m"]) for r in rows]}
+    else:
+        paths = {"commanded": record.path, "odometry": [(r["x_m"], r["y_m"]) for r in rows]}
     if emulator:
-        paths["ground truth"] = [(r["true_x_m"], r["true_y_m"]) for r in record.rows]
+        paths["ground truth"] = [(r["true_x_m"], r["true_y_m"]) for r in rows]
     plot_paths(path, paths, "kiwi run", emulator.world if emulator else None, robot.body.radius_m)
 
