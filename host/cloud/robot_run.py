@@ -95,7 +95,7 @@ def run_cloud(args, robot, cfg, speed, log):
     """Runs the session; returns (record, result extras, emulator, link summary)."""
     from host.cloud.robot_control import effective_b
     from host.cloud.robot_loop import LoopClock
-    from host.commands.common import Progress, open_link
+    from host.commands.common import Progress, open_link, origin_pose
     from host.commands.run import _flat, load_reference
     from host.control.session import ControlSession
     from host.localization.wall_map import WallMap
@@ -119,8 +119,7 @@ def run_cloud(args, robot, cfg, speed, log):
         emulator = getattr(link.port, "emulator", None)
         room = getattr(args, "room_world", None)
         if origin is None:
-            start = (room.start.x_m, room.start.y_m, room.start.heading_rad) if room is not None else (0.0, 0.0, 0.0)
-            origin = emulator.plant.pose if emulator else start
+            origin = origin_pose(emulator, room)
         elif emulator is not None and math.dist(emulator.plant.pose[:2], origin[:2]) > 0.05:
             raise CliError(f"the map's start {origin[:2]} is not where the emulated robot stands "
                            f"{tuple(round(v, 3) for v in emulator.plant.pose[:2])}")

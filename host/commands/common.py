@@ -20,6 +20,25 @@ def add_port_options(parser) -> None:
                         help="how long to wait for the identify answer, per attempt (default 1)")
 
 
+def load_world_option(option: str, name: str):
+    """The world of a --world/--room option (a scenario name or a file), or one clear line."""
+    from sim_device.world import WorldError, load_world, scenario_path
+
+    try:
+        return load_world(scenario_path(name))
+    except (WorldError, OSError) as exc:
+        raise CliError(f"{option} {name}: {exc}") from None
+
+
+def origin_pose(emulator, room) -> tuple[float, float, float]:
+    """Where the run starts: the emulated robot's pose, else the room's start, else the origin."""
+    if emulator is not None:
+        return emulator.plant.pose
+    if room is not None:
+        return (room.start.x_m, room.start.y_m, room.start.heading_rad)
+    return (0.0, 0.0, 0.0)
+
+
 def finite(option: str, value: float, low: float, high: float, unit: str = "") -> float:
     if not math.isfinite(value) or not low <= value <= high:
         raise CliError(f"{option} = {value:g}{' ' + unit if unit else ''} must be within {low:g}-{high:g}")

@@ -64,8 +64,7 @@ def run(args) -> int:
         link.close()
     result = _result(record, session.planner, emulator, robot, track)
     if record.localizer is not None:
-        loc = record.localizer
-        result["localization"] = dict(echoes_used=loc.used, echoes_left_out=loc.rejected, creep=round(loc.creep, 4))
+        result["localization"] = record.localizer.summary()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "demo.json").write_text(json.dumps(dict(result=result, rows=record.rows,

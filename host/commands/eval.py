@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from host.commands import CliError
+from host.commands.common import load_world_option
 
 
 def add_parser(subparsers):
@@ -43,17 +44,6 @@ def _pick(text: str, known, what: str) -> list[str]:
     return names
 
 
-def _world(name: str) -> str:
-    """The world's name or path, checked before any run starts."""
-    from sim_device.world import WorldError, load_world, scenario_path
-
-    try:
-        load_world(scenario_path(name))
-    except (WorldError, OSError, ValueError) as exc:
-        raise CliError(f"--world {name}: {exc}") from None
-    return name
-
-
 def _job(args):
     import warnings
 
@@ -85,7 +75,8 @@ def run(args) -> int:
         raise CliError("--seeds must be 1-50 and --jobs 1-16")
     robot = load_robot(args.robot)
     cfg = load_controller_config(args.controller_config)
-    world = _world(args.world)
+    load_world_option("--world", args.world)  # checked before any run starts
+    world = args.world
     gains = synthesize(robot, cfg)[0] if "pdc" in controllers else None  # the LMIs once, not per run
     jobs = [(c, s, d, seed, args.robot, args.controller_config, gains, world)
             for s in scenarios for d in disturbances for c in controllers for seed in range(1, args.seeds + 1)]

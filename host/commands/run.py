@@ -4,7 +4,7 @@ from __future__ import annotations
 import json
 
 from host.commands import CliError
-from host.commands.common import Progress, add_port_options, finite, open_link
+from host.commands.common import Progress, add_port_options, finite, load_world_option, open_link, origin_pose
 
 
 def add_parser(subparsers):
@@ -94,8 +94,7 @@ def run(args) -> int:
     controller = make_controller(args.controller, robot, cfg)
     link = open_link(args, robot)
     emulator = getattr(link.port, "emulator", None)
-    start = (room.start.x_m, room.start.y_m, room.start.heading_rad) if room is not None else (0.0, 0.0, 0.0)
-    origin = emulator.plant.pose if emulator else start
+    origin = origin_pose(emulator, room)
     progress = Progress(reference.duration_s + 1.0, f"run {args.controller}")
     session = ControlSession(link, robot, controller, reference, cfg, origin, emulator=emulator,
                              on_sample=lambda row, cmd, m: log.write(_flat(row)),
@@ -117,21 +116,14 @@ def run(args) -> int:
 
 def _localization(result: dict, record, room) -> None:
     if record.localizer is not None:
-        loc = record.localizer
-        result["localization"] = dict(room=room.source, echoes_used=loc.used, echoes_left_out=loc.rejected,
-                                      echoes_unmapped=loc.unmapped, creep=round(loc.creep, 4))
+        result["localization"] = dict(room=room.source, **record.localizer.summary())
 
 
 def _room(name):
     """The --room world, checked before the link opens; None without one."""
-    from sim_device.world import WorldError, load_world, scenario_path
-
     if name is None:
         return None
-    try:
-        room = load_world(scenario_path(name))
-    except (WorldError, OSError) as exc:
-        raise CliError(f"--room {name}: {exc}") from None
+    room = load_world_option("--room", name)
     if not room.segments and not room.circles:
         raise CliError(f"--room {name}: {room.source} has no walls or fixtures to range against")
     return room

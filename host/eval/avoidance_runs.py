@@ -74,7 +74,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
                 end_error_cm=100 * math.dist((end["true_x_m"], end["true_y_m"]), goal), rejoin_cm=rejoins,
                 detours=sum(e.kind in ("detour", "chain") for e in planner.events),
                 planner_max_us=max(record.planner_us),
-                events=[e.kind for e in planner.events], planner_events=list(planner.events), record=record,
+                events=[e.kind for e in planner.events], record=record,
                 # Each encoder's unbiased zero (the emulator reads floor(angle + phase)): the truth
                 # the session's fit is compared with.
                 encoder_zero_truth=[p - 0.5 for p in emu._encoder_phase])  # noqa: SLF001

@@ -59,6 +59,12 @@ class SonarLocalizer:
     def creep(self) -> float:
         return float(self.x[3])
 
+    def summary(self) -> dict:
+        """What a run's report says of it: the echoes it took, left out by the gate, or could not
+        predict, and the creep it learnt."""
+        return dict(echoes_used=self.used, echoes_left_out=self.rejected, echoes_unmapped=self.unmapped,
+                    creep=round(self.creep, 4))
+
     def predict(self, t_s: float, odometry_pose) -> tuple[float, float, float]:
         """Moves the estimate by the odometry's step since the last call; returns the pose."""
         odometry_pose = tuple(float(v) for v in odometry_pose)

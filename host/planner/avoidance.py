@@ -117,10 +117,10 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         # The track's windowed searches (detour planning) look near the last answer: kept with
         # the robot, or on a dense track the first detour would start where the search began.
         self.track.progress(pose)
-        if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s and self._ends_beside:
-            self._stop(t, pose, self._ends_beside)
-            return
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
+            if self._ends_beside:
+                self._stop(t, pose, self._ends_beside)
+                return
             self.mode = "track"
             self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))
             if self._plan_for_known(t, pose):
