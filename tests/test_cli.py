@@ -113,3 +113,24 @@ def test_the_disturbed_demo_in_the_room_ends_where_it_believes(tmp_path):
     assert abs(report["localization"]["creep"] - 0.03) < 0.01
     assert all(e <= 2.0 for e in report["rejoin_error_cm"])
     assert "localization" in result.stdout
+
+
+def test_the_demo_under_the_strong_motor_set_in_the_room_meets_every_target(tmp_path):
+    """The combined disturbances with the motors 40 % strong, in the room: the set under which
+    the paper's run can keep its 11 s (the weak set cannot: docs/avoidance.md)."""
+    result = kiwi("demo", "--disturbance", "combined+40%", "--room", "--out", str(tmp_path), timeout=120)
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "demo.json").read_text())["result"]
+    assert report["disturbance"] == "combined+40%"
+    assert "motors 40 % strong" in result.stdout
+    assert report["collisions"] == 0 and report["arrived"] and report["time_s"] <= 11.0
+    assert report["min_clearance_cm"] >= 5.0
+    assert len(report["rejoin_error_cm"]) == 2 and all(e <= 2.0 for e in report["rejoin_error_cm"])
+
+
+def test_the_demo_refuses_two_disturbances_at_once(tmp_path):
+    result = kiwi("demo", "--disturbed", "--disturbance", "gain+40%", "--out", str(tmp_path))
+    assert result.returncode != 0
+    assert result.stderr.strip().splitlines() == [
+        "kiwi demo: --disturbed is --disturbance combined-40%; it cannot be combined with --disturbance gain+40%"]
+    assert not (tmp_path / "demo.json").exists()

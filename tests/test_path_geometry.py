@@ -26,6 +26,17 @@ def scalar_locate(points, p):
     return best[1], best[2]
 
 
+def scalar_distance(points, p):
+    """The point's distance from the polyline by brute force."""
+    best = math.inf
+    for (x0, y0), (x1, y1) in zip(points, points[1:]):
+        dx, dy = x1 - x0, y1 - y0
+        seg2 = dx * dx + dy * dy
+        f = 0.0 if seg2 == 0 else max(0.0, min(1.0, ((p[0] - x0) * dx + (p[1] - y0) * dy) / seg2))
+        best = min(best, math.hypot(p[0] - x0 - f * dx, p[1] - y0 - f * dy))
+    return best
+
+
 coords = st.floats(-5, 5, allow_nan=False)
 polylines = st.lists(st.tuples(coords, coords), min_size=2, max_size=40).filter(
     lambda pts: sum(math.dist(a, b) for a, b in zip(pts, pts[1:])) > 1e-3)
@@ -52,6 +63,27 @@ def test_points_at_is_point_at_for_many(points, samples):
     for (s, n), (x, y) in zip(samples, many):
         px, py = index.point_at(s, n)
         assert (x, y) == (pytest.approx(px, abs=1e-9), pytest.approx(py, abs=1e-9))
+
+
+@settings(max_examples=200, deadline=None)
+@given(polylines, st.lists(st.tuples(coords, coords, st.floats(0, 0.3)), min_size=1, max_size=20), st.floats(0.01, 1.0))
+def test_any_within_answers_as_the_distances_of_every_point_do(points, echoes, corridor):
+    """The corridor test prunes the segments too far from the points' centre to answer yes: the
+    answer is the one the distances to every segment give."""
+    index = PathIndex(points)
+    xy, slack = [(x, y) for x, y, _ in echoes], [m for _, _, m in echoes]
+    brute = any(scalar_distance(index.points, (x, y)) - m < corridor for (x, y), m in zip(xy, slack))
+    assert index.any_within(xy, slack, corridor) == brute
+
+
+@settings(max_examples=100, deadline=None)
+@given(polylines, st.lists(st.tuples(coords, coords), min_size=1, max_size=10))
+def test_a_remembered_whole_path_answer_is_the_answer(points, queries):
+    index = PathIndex(points)
+    first = [index.locate(q) for q in queries]
+    index.locate(queries[0], window=3)  # a windowed search in between moves only its own hint
+    assert [index.locate(q) for q in queries] == first
+    assert first == [PathIndex(points).locate(q) for q in queries]
 
 
 def test_the_sweep_at_rest_steps_out_dwells_and_comes_back():

@@ -1,9 +1,10 @@
 """Avoidance on seeded random obstacle placements near a straight track: prints each trial's outcome.
 
-Usage: python tools/avoidance_trials.py [--trials 12] [--first 1] [--disturbed] [--room]
+Usage: python tools/avoidance_trials.py [--trials 12] [--first 1] [--disturbed [--disturbance NAME]] [--room]
 Each trial: 1-3 circles of radius 0.10-0.20 m within 0.25 m of the line 0 -> 4 m; FAPC with
 avoidance at 0.5 m/s (host/eval/avoidance_runs.py). Reports collisions, minimum clearance,
-arrival or the stop's reason. --room: inside the walls of scenarios/two_obstacles_lab.toml, the
+arrival or the stop's reason. --disturbed: under the combined disturbances with the motors 40 %
+weak, or the disturbance named by --disturbance (host/eval/cases.py). --room: inside the walls of scenarios/two_obstacles_lab.toml, the
 pose localized against them (the map holds the walls, not the obstacles).
 """
 import argparse
@@ -18,6 +19,7 @@ warnings.filterwarnings("ignore")
 import sim_device  # noqa: E402
 from host.control.config import load_controller_config  # noqa: E402
 from host.eval.avoidance_runs import avoidance_run, random_world  # noqa: E402
+from host.eval.cases import DISTURBANCES  # noqa: E402
 from host.localization.wall_map import WallMap  # noqa: E402
 from host.robot import load_robot  # noqa: E402
 from sim_device.world import load_world  # noqa: E402
@@ -28,6 +30,8 @@ def main(argv=None):
     parser.add_argument("--trials", type=int, default=12)
     parser.add_argument("--first", type=int, default=1, help="the first world's seed (201: worlds 201-400 with --trials 200)")
     parser.add_argument("--disturbed", action="store_true")
+    parser.add_argument("--disturbance", default="combined-40%", choices=sorted(DISTURBANCES),
+                        help="with --disturbed (default combined-40%%)")
     parser.add_argument("--room", action="store_true")
     args = parser.parse_args(argv)
     sim_device.register()
@@ -37,7 +41,8 @@ def main(argv=None):
         for seed in range(args.first, args.first + args.trials):
             world = random_world(pathlib.Path(tmp), seed, args.room)
             wall_map = WallMap.from_world(load_world(world), walls_only=True) if args.room else None
-            r = avoidance_run(world, seed, args.disturbed, robot, cfg, wall_map=wall_map)
+            r = avoidance_run(world, seed, args.disturbed, robot, cfg, wall_map=wall_map,
+                              disturbance=args.disturbance)
             ok = r["collisions"] == 0 and (r["arrived"] or r["stopped"])
             bad += not ok
             arrived += r["arrived"]

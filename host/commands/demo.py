@@ -11,6 +11,8 @@ from host.eval.avoidance_runs import CRUISE_M_S, rows_at_rejoins
 
 
 def add_parser(subparsers):
+    from host.eval.cases import DISTURBANCES
+
     parser = subparsers.add_parser(
         "demo", help="the paper's two-obstacle experiment on the emulator",
         description="Straight track 0 -> 4 m with two obstacles on it (scenarios/two_obstacles.toml), followed by "
@@ -18,7 +20,11 @@ def add_parser(subparsers):
                     "a JSON log.")
     parser.add_argument("--disturbed", action="store_true",
                         help="add the controller evaluation's combined disturbances (gain -40%%, dead zone, delay, "
-                             "encoder noise, slip)")
+                             "encoder noise, slip): the same as --disturbance combined-40%%")
+    parser.add_argument("--disturbance", choices=sorted(DISTURBANCES), metavar="NAME",
+                        help="one of the controller evaluation's disturbances by name (kiwi eval; e.g. "
+                             "combined+40%%, the combined set with the motors 40%% strong): "
+                             + ", ".join(sorted(DISTURBANCES)).replace("%", "%%"))
     parser.add_argument("--room", action="store_true",
                         help="the same track and obstacles in a walled 6.5 m x 3 m room "
                              "(scenarios/two_obstacles_lab.toml), the pose localized against its walls by the sonars "
@@ -41,9 +47,13 @@ def run(args) -> int:
     from host.planner.avoidance import AvoidancePlanner
     from host.robot import load_robot
 
+    if args.disturbed and args.disturbance not in (None, "combined-40%"):
+        raise CliError(f"--disturbed is --disturbance combined-40%; it cannot be combined with --disturbance "
+                       f"{args.disturbance}")
+    args.disturbance = "combined-40%" if args.disturbed else args.disturbance or "none"
     sim_device.register()
     robot, cfg = load_robot(), load_controller_config()
-    options = {"seed": args.seed, **(DISTURBANCES["combined-40%"].options if args.disturbed else {})}
+    options = {"seed": args.seed, **DISTURBANCES[args.disturbance].options}
     world = "two_obstacles_lab" if args.room else "two_obstacles"
     link = Link.open(f"emu://{world}?" + urllib.parse.urlencode(options))
     link.connect()
@@ -62,7 +72,7 @@ def run(args) -> int:
         record = session.run()
     finally:
         link.close()
-    result = _result(record, session.planner, emulator, robot, track)
+    result = dict(disturbance=args.disturbance, **_result(record, session.planner, emulator, robot, track))
     if record.localizer is not None:
         result["localization"] = record.localizer.summary()
     out = Path(args.out)
@@ -96,7 +106,9 @@ def _result(record, planner, emulator, robot, track) -> dict:
 
 
 def _print(result: dict, args) -> None:
-    label = "with the combined disturbances" if args.disturbed else "nominal"
+    label = {"none": "nominal", "combined-40%": "with the combined disturbances (motors 40 % weak)",
+             "combined+40%": "with the combined disturbances (motors 40 % strong)"}.get(
+        args.disturbance, f"with the disturbance {args.disturbance}")
     if args.room:
         label += ", in a walled room, localized against its walls"
     print(f"the paper's two-obstacle experiment, {args.controller} with avoidance, {label}:")

@@ -40,8 +40,10 @@ def rows_at_rejoins(rows, events) -> list[dict]:
 
 
 def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc",
-                  wall_map=None) -> dict:
+                  wall_map=None, disturbance: str = "combined-40%") -> dict:
     """FAPC with avoidance along the x axis from where the world starts the robot; the outcome.
+
+    disturbed: under `disturbance` (a name of host.eval.cases.DISTURBANCES), else none.
 
     arrived: the run followed its track to the end without a stop (under wheel slip odometry
     drifts, so where the robot truly ends is reported apart, as end_error_cm).
@@ -52,7 +54,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
     from host.planner import trajectory as tr
     from host.planner.avoidance import AvoidancePlanner
 
-    options = {"seed": seed, **(DISTURBANCES["combined-40%"].options if disturbed else {})}
+    options = {"seed": seed, **(DISTURBANCES[disturbance].options if disturbed else {})}
     link = Link.open(f"emu://{world}?{urllib.parse.urlencode(options)}")
     link.connect()
     try:

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import functools
-import math
 
 import numpy as np
 
@@ -16,6 +15,7 @@ MIN_BLEND_M = 2 * STEP_M  # or over this when the obstacle is closer: nearly a s
 CHASE_RUN = 2.0
 LIFT_OK_M = 0.02  # the circle may lift the path past the obstacle this much before the rejoin moves on
 EXTEND_STEP_M, MAX_EXTEND_M = 0.1, 0.3
+_SHAPES = 1024  # detour shapes (and grids) kept, by their number of points
 
 
 def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_bump: float, n_here: float,
@@ -40,32 +40,35 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     frame it lies towards the side, and the path may cross over only beyond it).
     """
     args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump)
-    offsets, lift = _lateral(s_end, *args)
+    s, n, lift = _lateral(s_end, *args)
     extend = 0.0
     while lift > LIFT_OK_M and s_end_max is not None and s_end + extend + EXTEND_STEP_M <= s_end_max \
             and extend < MAX_EXTEND_M:
         extend += EXTEND_STEP_M
-        offsets, lift = _lateral(s_end + extend, *args)
-    if keep_below is None:
-        return offsets
-    s_c, n_c, radius = keep_below
-    return [(si, min(ni, n_c - math.sqrt(radius * radius - (si - s_c) ** 2)) if abs(si - s_c) < radius else ni)
-            for si, ni in offsets]
+        s, n, lift = _lateral(s_end + extend, *args)
+    if keep_below is not None:
+        s_c, n_c, radius = keep_below
+        inside = np.abs(s - s_c) < radius
+        n = np.where(inside, np.minimum(n, n_c - np.sqrt(np.where(inside, radius * radius - (s - s_c) ** 2, 0.0))), n)
+    return list(zip(s.tolist(), n.tolist()))
 
 
 def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,
              blend_jump):
-    """detour_lateral for one rejoin point, and how far the circle lifted the path past the obstacle."""
-    offsets = detour_offsets(s_start, s_end, s_obs, need_m)
+    """detour_lateral for one rejoin point as arrays (s, n), and how far the circle lifted the
+    path past the obstacle (arrays: the planner makes this within a control cycle)."""
+    s, n = _offsets(s_start, s_end, s_obs, need_m)
     if widening and s_bump < s_start:
-        wide = detour_offsets(s_bump, s_end, s_obs, need_m)
-        offsets = [(s_start, float(np.interp(s_start, *zip(*wide))))] + [(si, ni) for si, ni in wide if si > s_start]
+        wide_s, wide_n = _offsets(s_bump, s_end, s_obs, need_m)
+        after = wide_s > s_start
+        s = np.concatenate(([s_start], wide_s[after]))
+        n = np.concatenate(([float(np.interp(s_start, wide_s, wide_n))], wide_n[after]))
     if previous:
         s_end = max(s_end, previous[-1][0])
-        grid = np.linspace(s_start, s_end, max(8, int((s_end - s_start) / STEP_M) + 1))
-        mine, before = np.array(offsets).T, np.array(previous).T
-        n = np.maximum(np.interp(grid, *mine, left=0.0, right=0.0), np.interp(grid, *before, left=0.0, right=0.0))
-        offsets = list(zip(grid.tolist(), n.tolist()))
+        grid = _grid(s_start, s_end, max(8, int((s_end - s_start) / STEP_M) + 1))
+        before = np.asarray(previous, dtype=float).T
+        n = np.maximum(np.interp(grid, s, n, left=0.0, right=0.0), np.interp(grid, *before, left=0.0, right=0.0))
+        s = grid
     blend = min(BLEND_M, (s_end - s_start) / 2)
     # Where the robot's disc would first reach the obstacle's: a blend towards it ends before.
     step_blend = blend if keep_clear is None else min(blend, max(MIN_BLEND_M, keep_clear[0] - keep_clear[2] - s_start))
@@ -78,28 +81,45 @@ def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, 
         # once, and is faster for it.
         n_now = max(0.0, n_here)
         n_from = max(n_now, n_reference if n_reference is not None else n_now)
-        jump = max(0.0, offsets[0][1] - n_from) if blend_jump else 0.0
+        jump = max(0.0, float(n[0]) - n_from) if blend_jump else 0.0
         if keep_clear is not None and keep_clear[0] - keep_clear[2] - s_start > CHASE_RUN * jump:
             jump = 0.0  # caught up well before the obstacle's reach
-        offsets = [(si, max(ni - jump * _fade((si - s_start) / step_blend), n_now * _fade((si - s_start) / BLEND_M)))
-                   for si, ni in offsets]
+        n = np.maximum(n - jump * _fade((s - s_start) / step_blend), n_now * _fade((s - s_start) / BLEND_M))
     elif abs(n_here) > 0.01:
         # From wherever the robot is (the other side, after a detour of its own).
-        offsets = [(si, ni + (n_here - ni) * _fade((si - s_start) / blend)) for si, ni in offsets]
+        n = n + (n_here - n) * _fade((s - s_start) / blend)
     if keep_clear is None:
-        return offsets, 0.0
+        return s, n, 0.0
     s_circle, n_obs, radius = keep_clear
-    s_from = s_start + step_blend
-    kept, lift = [], 0.0
-    for si, ni in offsets:
-        if si >= s_from and abs(si - s_circle) < radius:
-            out = n_obs + math.sqrt(radius * radius - (si - s_circle) ** 2)
-            if out > ni:
-                if si > s_circle:
-                    lift = max(lift, out - ni)
-                ni = out
-        kept.append((si, ni))
-    return kept, lift
+    inside = (s >= s_start + step_blend) & (np.abs(s - s_circle) < radius)
+    out = n_obs + np.sqrt(np.where(inside, radius * radius - (s - s_circle) ** 2, 0.0))
+    lifted = inside & (out > n)
+    past = lifted & (s > s_circle)
+    lift = float(np.max(out[past] - n[past])) if past.any() else 0.0
+    return s, np.where(lifted, out, n), max(lift, 0.0)
+
+
+def _offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: float = STEP_M):
+    """detour_offsets as arrays (s, n)."""
+    n_pts = max(8, int((s_end - s_start) / step_m) + 1)
+    s_grid = _grid(s_start, s_end, n_pts)
+    shape = _bump(n_pts)
+    abeam = float(np.interp(s_obs, s_grid, shape))
+    return s_grid, shape * (need_m / max(abeam, 1e-6))
+
+
+def _grid(start: float, stop: float, n_pts: int) -> np.ndarray:
+    """np.linspace(start, stop, n_pts), the same numbers, without its Python-level overhead."""
+    y = _steps(n_pts) * ((stop - start) / (n_pts - 1)) + start
+    y[-1] = stop
+    return y
+
+
+@functools.lru_cache(maxsize=_SHAPES)
+def _steps(n_pts: int) -> np.ndarray:
+    steps = np.arange(n_pts, dtype=float)
+    steps.setflags(write=False)
+    return steps
 
 
 def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: float = STEP_M):
@@ -107,11 +127,8 @@ def detour_offsets(s_start: float, s_end: float, s_obs: float, need_m: float, st
     into a bump that leaves and rejoins the track tangentially (a half-ellipse's vertical ends
     would ask for an instant change of velocity: the wheels saturate and slip), then stretched
     sideways until its offset abeam the obstacle is `need_m` again."""
-    n_pts = max(8, int((s_end - s_start) / step_m) + 1)
-    s_grid = np.linspace(s_start, s_end, n_pts)
-    shape = _bump(n_pts)
-    abeam = float(np.interp(s_obs, s_grid, shape))
-    return list(zip(s_grid.tolist(), (shape * (need_m / max(abeam, 1e-6))).tolist()))
+    s, n = _offsets(s_start, s_end, s_obs, need_m, step_m)
+    return list(zip(s.tolist(), n.tolist()))
 
 
 def prepare_shapes(longest_m: float) -> None:
@@ -119,9 +136,7 @@ def prepare_shapes(longest_m: float) -> None:
     control cycle costs 0.1-0.3 ms of the planner's 1 ms, and the first one several ms."""
     for n_pts in range(8, min(_SHAPES, int(longest_m / STEP_M) + 2) + 1):
         _bump(n_pts)
-
-
-_SHAPES = 1024
+        _steps(n_pts)
 
 
 @functools.lru_cache(maxsize=_SHAPES)
@@ -140,9 +155,9 @@ def _bump(n_pts: int) -> np.ndarray:
     return smoothed
 
 
-def _fade(u: float) -> float:
-    """1 at u = 0 down to 0 at u >= 1, smoothly (a smoothstep)."""
-    u = min(1.0, max(0.0, u))
+def _fade(u):
+    """1 at u = 0 down to 0 at u >= 1, smoothly (a smoothstep), elementwise."""
+    u = np.minimum(np.maximum(u, 0.0), 1.0)
     return 1.0 - u * u * (3 - 2 * u)
 
 

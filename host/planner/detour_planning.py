@@ -97,7 +97,9 @@ class DetourPlanning:
         # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
         # would otherwise cut the corner towards the obstacle.
         ref = self.reference(t)
-        s_start = min(track.locate((pose[0], pose[1]), window=60)[0], track.locate((ref.x_m, ref.y_m), window=60)[0])
+        s_robot, n_robot = track.locate((pose[0], pose[1]), window=60)
+        s_ref, n_ref = track.locate((ref.x_m, ref.y_m), window=60)
+        s_start = min(s_robot, s_ref)
         s_obs, lat_obs = track.locate((obstacle.x_m, obstacle.y_m))
         s_end = min(track.length_m, s_obs + obstacle.radius_m + self.rejoin)
         if s_end - s_start < 2 * STEP_M:
@@ -116,7 +118,7 @@ class DetourPlanning:
                                 f"would leave the track by {need:.3f} m, more than avoidance.max_offset_m = "
                                 f"{self.max_offset:g} m")
             return
-        n_here = side * track.locate((pose[0], pose[1]), window=60)[1]
+        n_here = side * n_robot
         keep_out = LIMITED_KEEP_OUT_MARGIN_FRACTION if self.wheels_limited else KEEP_OUT_MARGIN_FRACTION
         keep_clear = (s_obs, side * lat_obs, obstacle.radius_m + self.r_robot + self.margin * keep_out)
         passing = self._avoiding
@@ -128,7 +130,7 @@ class DetourPlanning:
             keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2)
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
                                  n_here, widening=keep_side, previous=self._offsets if merge else None,
-                                 keep_clear=keep_clear, n_reference=side * track.locate((ref.x_m, ref.y_m), window=60)[1],
+                                 keep_clear=keep_clear, n_reference=side * n_ref,
                                  blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
                                  keep_below=keep_below)
         s_end = offsets[-1][0]

@@ -6,23 +6,32 @@ import math
 
 import numpy as np
 
+LOCATED_KEPT = 256  # whole-path answers remembered (a few obstacles' centres as their echoes come in)
+
 
 class PathIndex:
     def __init__(self, points):
-        self.points = [(float(x), float(y)) for x, y in points]
-        self.s = [0.0]
-        for a, b in zip(self.points, self.points[1:]):
-            self.s.append(self.s[-1] + math.dist(a, b))
-        xy = np.array(self.points, dtype=float).reshape(-1, 2)
+        xy = np.array(points, dtype=float).reshape(-1, 2)
+        self.points = list(zip(xy[:, 0].tolist(), xy[:, 1].tolist()))
         self._start, self._delta = xy[:-1], np.diff(xy, axis=0)
         self._seg2 = np.einsum("ij,ij->i", self._delta, self._delta)
         self._seg = np.sqrt(self._seg2)
-        self._s0 = np.array(self.s[:-1])
+        s = np.concatenate(([0.0], np.cumsum(self._seg)))
+        self.s = s.tolist()
+        # Per coordinate, contiguous, for locate: a segment too short for its inverse square
+        # length (zero, or under 1e-154 m) has an inverse of 0: its nearest point is its start.
+        self._x0, self._y0 = self._start[:, 0].copy(), self._start[:, 1].copy()
+        self._dx, self._dy = self._delta[:, 0].copy(), self._delta[:, 1].copy()
+        with np.errstate(over="ignore", divide="ignore"):
+            inverse = 1.0 / self._seg2
+        self._inv_seg2 = np.where(np.isfinite(inverse), inverse, 0.0)
+        self._s0 = s[:-1]
         # A segment's length as the arc length sees it: one shorter than the arc length's
         # resolution has none (point_at divides by the same).
-        self._span = np.diff(np.array(self.s))
+        self._span = np.diff(s)
         self._hint = 0
         self._progress_of, self._progress = None, 0.0
+        self._located: dict = {}  # whole-path answers by point: the planner asks again for the same obstacle
 
     @property
     def length_m(self) -> float:
@@ -40,27 +49,61 @@ class PathIndex:
         lo, hi = (0, n) if window is None else (max(0, self._hint - window), min(n, self._hint + window))
         if hi <= lo:
             lo, hi = max(0, min(lo, n - 1)), max(1, min(hi + 1, n))
-        start, delta, seg2 = self._start[lo:hi], self._delta[lo:hi], self._seg2[lo:hi]
-        w = np.asarray(p, dtype=float)[:2] - start
-        with np.errstate(invalid="ignore", divide="ignore"):
-            f = np.where(seg2 > 0, np.clip(np.einsum("ij,ij->i", w, delta) / seg2, 0.0, 1.0), 0.0)
-        gap = w - f[:, None] * delta
-        d = np.hypot(gap[:, 0], gap[:, 1])
-        k = int(np.argmin(d))
+        px, py = float(p[0]), float(p[1])
+        if window is None:
+            known = self._located.get((px, py))
+            if known is not None:
+                return known
+        dx, dy = self._dx[lo:hi], self._dy[lo:hi]
+        wx, wy = px - self._x0[lo:hi], py - self._y0[lo:hi]
+        f = (wx * dx + wy * dy) * self._inv_seg2[lo:hi]
+        np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)  # np.clip's wrapper costs more than the work
+        gx, gy = wx - f * dx, wy - f * dy
+        k = int(np.argmin(np.hypot(gx, gy)))
         i = lo + k
         if window is not None:
             self._hint = i
-        seg = self._seg[i] or 1.0
-        side = (delta[k, 0] * w[k, 1] - delta[k, 1] * w[k, 0]) / seg
-        return float(self._s0[i] + f[k] * seg), (math.copysign(float(d[k]), side) if side else 0.0)
+        fk, gxk, gyk = float(f[k]), float(gx[k]), float(gy[k])
+        seg = float(self._seg[i]) or 1.0
+        side = (float(dx[k]) * float(wy[k]) - float(dy[k]) * float(wx[k])) / seg
+        d = math.hypot(gxk, gyk)
+        answer = float(self._s0[i]) + fk * seg, (math.copysign(d, side) if side else 0.0)
+        if window is None:
+            if len(self._located) >= LOCATED_KEPT:
+                self._located.clear()
+            self._located[(px, py)] = answer
+        return answer
 
     def distances(self, points) -> np.ndarray:
         """Each point's distance from the path, the size of locate's offset, for many at once."""
-        w = np.asarray(points, dtype=float).reshape(-1, 1, 2) - self._start[None, :, :]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            f = np.where(self._seg2 > 0, np.clip(np.einsum("psj,sj->ps", w, self._delta) / self._seg2, 0.0, 1.0), 0.0)
-        gap = w - f[..., None] * self._delta[None, :, :]
-        return np.hypot(gap[..., 0], gap[..., 1]).min(axis=1)
+        xy = np.asarray(points, dtype=float).reshape(-1, 2)
+        wx, wy = xy[:, :1] - self._x0, xy[:, 1:] - self._y0
+        f = (wx * self._dx + wy * self._dy) * self._inv_seg2
+        np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)
+        return np.hypot(wx - f * self._dx, wy - f * self._dy).min(axis=1)
+
+    def any_within(self, points, slack, corridor: float) -> bool:
+        """Whether any point's distance from the path, less its slack, is under `corridor`:
+        any(distances(points) - slack < corridor), on the segments that can answer yes alone.
+        A segment further than max |p - c| + corridor + max slack from the points' centre c is
+        further than corridor + slack from every point (the triangle inequality)."""
+        xy = np.asarray(points, dtype=float).reshape(-1, 2)
+        slack = np.asarray(slack, dtype=float)
+        if len(xy) == 0 or len(self._x0) == 0:
+            return False
+        centre = xy.mean(axis=0)
+        reach = float(np.hypot(*(xy - centre).T).max()) + corridor + float(slack.max())
+        cx, cy = centre[0] - self._x0, centre[1] - self._y0
+        f = (cx * self._dx + cy * self._dy) * self._inv_seg2
+        np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)
+        near = np.hypot(cx - f * self._dx, cy - f * self._dy) <= reach
+        if not near.any():
+            return False
+        x0, y0, dx, dy, inv = self._x0[near], self._y0[near], self._dx[near], self._dy[near], self._inv_seg2[near]
+        wx, wy = xy[:, :1] - x0, xy[:, 1:] - y0
+        f = (wx * dx + wy * dy) * inv
+        np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)
+        return bool(np.any(np.hypot(wx - f * dx, wy - f * dy).min(axis=1) - slack < corridor))
 
     def progress(self, p) -> float:
         """Arc length of the robot's position, searched near the last answer (cheap each cycle;
@@ -82,9 +125,9 @@ class PathIndex:
 
     def points_at(self, s, n) -> list[tuple[float, float]]:
         """point_at for arrays of s and n at once."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length_m)
+        s = np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length_m)
         n = np.asarray(n, dtype=float)
-        i = np.clip(np.searchsorted(self._s0, s, side="right") - 1, 0, len(self._s0) - 1)
+        i = np.minimum(np.maximum(np.searchsorted(self._s0, s, side="right") - 1, 0), len(self._s0) - 1)
         seg = np.where(self._span[i] > 0, self._span[i], 1.0)
         f = (s - self._s0[i]) / seg
         u = self._delta[i] / seg[:, None]

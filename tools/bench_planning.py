@@ -1,0 +1,111 @@
+"""Benchmark of issue 5's planning target (<= 1 ms per control cycle): the avoidance planner's time per cycle.
+
+Runs the paper's two-obstacle experiment (as `kiwi demo` does) for each seed, nominal and under
+the combined disturbances (motors 40 % weak and 40 % strong), on open floor and in the room,
+and times every call of the planner: wall time (what the control loop waits) and the thread's
+CPU time (the planner's own work, without what the machine's other processes take from it).
+Prints figures; asserts nothing (the target is judged from them).
+Usage: python tools/bench_planning.py [--seeds 4]
+"""
+import argparse
+import pathlib
+import statistics
+import sys
+import time
+import urllib.parse
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+
+import sim_device  # noqa: E402
+from host.control.config import load_controller_config  # noqa: E402
+from host.control.session import ControlSession  # noqa: E402
+from host.eval.avoidance_runs import CRUISE_M_S, TRACK_LENGTH_M  # noqa: E402
+from host.eval.cases import DISTURBANCES, make_controller  # noqa: E402
+from host.eval.runner import world_map  # noqa: E402
+from host.link import Link  # noqa: E402
+from host.planner import trajectory as tr  # noqa: E402
+from host.planner.avoidance import AvoidancePlanner  # noqa: E402
+from host.robot import load_robot  # noqa: E402
+
+CASES = [("two_obstacles", "none"), ("two_obstacles", "combined-40%"), ("two_obstacles", "combined+40%"),
+         ("two_obstacles_lab", "none"), ("two_obstacles_lab", "combined-40%"), ("two_obstacles_lab", "combined+40%")]
+
+
+class TimedPlanner(AvoidancePlanner):
+    """The planner, each update timed by the wall clock and by the thread's CPU clock."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.cycles = []  # (wall us, cpu us, what the cycle did)
+
+    def update(self, *args):
+        events = len(self.events)
+        pending = self._pending is not None
+        wall, cpu = time.perf_counter_ns(), time.thread_time_ns()
+        super().update(*args)
+        cpu, wall = time.thread_time_ns() - cpu, time.perf_counter_ns() - wall
+        what = "+".join(e.kind for e in self.events[events:]) or ("speed profile" if pending else "")
+        self.cycles.append((wall / 1e3, cpu / 1e3, what))
+
+
+def run_case(world: str, disturbance: str, seed: int, robot, cfg) -> list:
+    options = {"seed": seed, **DISTURBANCES[disturbance].options}
+    link = Link.open(f"emu://{world}?{urllib.parse.urlencode(options)}")
+    link.connect()
+    accel = robot.limits.max_accel_m_s2
+    planners = []
+
+    def factory(path):
+        planners.append(TimedPlanner(robot, cfg, path, CRUISE_M_S, accel))
+        return planners[-1]
+
+    try:
+        emu = link.port.emulator
+        session = ControlSession(link, robot, make_controller("fapc", robot, cfg),
+                                 tr.line(TRACK_LENGTH_M, CRUISE_M_S, accel, step_m=0.1), cfg, origin=emu.plant.pose,
+                                 emulator=emu, settle_s=1.0, planner_factory=factory,
+                                 wall_map=world_map(world, walls_only=True) if world.endswith("_lab") else None)
+        session.run()
+    finally:
+        link.close()
+    return planners[0].cycles
+
+
+def quantile(values, q):
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=4)
+    args = parser.parse_args(argv)
+    sim_device.register()
+    robot, cfg = load_robot(), load_controller_config()
+    everything = []
+    print(f"{'world':<18}{'disturbance':<14}{'cycles':>7}  {'wall us: median':>15} {'p99':>6} {'max':>6} {'>1ms':>5}"
+          f"  {'cpu us: median':>14} {'p99':>6} {'max':>6}  slowest cycle (cpu)")
+    for world, disturbance in CASES:
+        cycles = []
+        for seed in range(1, args.seeds + 1):
+            cycles += run_case(world, disturbance, seed, robot, cfg)
+        everything += cycles
+        wall, cpu = [c[0] for c in cycles], [c[1] for c in cycles]
+        slowest = max(cycles, key=lambda c: c[1])
+        print(f"{world:<18}{disturbance:<14}{len(cycles):>7}  {statistics.median(wall):>15.0f} {quantile(wall, 0.99):>6.0f}"
+              f" {max(wall):>6.0f} {sum(w > 1000 for w in wall):>5}  {statistics.median(cpu):>14.0f}"
+              f" {quantile(cpu, 0.99):>6.0f} {max(cpu):>6.0f}  {slowest[2] or 'tracking'}")
+    wall, cpu = [c[0] for c in everything], [c[1] for c in everything]
+    print(f"all {len(everything)} cycles: wall median {statistics.median(wall):.0f} us, p99.9 {quantile(wall, 0.999):.0f},"
+          f" max {max(wall):.0f}, {sum(w > 1000 for w in wall)} over 1 ms; cpu median {statistics.median(cpu):.0f} us,"
+          f" p99.9 {quantile(cpu, 0.999):.0f}, max {max(cpu):.0f}, {sum(c > 1000 for c in cpu)} over 1 ms")
+    by_kind = {}
+    for w, c, what in everything:
+        by_kind.setdefault(what or "tracking", []).append(c)
+    print("cpu us by what the cycle did: " + "; ".join(
+        f"{k} {len(v)} cycles, median {statistics.median(v):.0f}, max {max(v):.0f}" for k, v in sorted(by_kind.items())))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
