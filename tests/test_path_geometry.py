@@ -66,14 +66,10 @@ def test_points_at_is_point_at_for_many(points, samples):
 
 
 @settings(max_examples=200, deadline=None)
-@given(polylines, st.lists(st.tuples(coords, coords, st.floats(0, 0.3)), min_size=1, max_size=20), st.floats(0.01, 1.0))
-def test_any_within_answers_as_the_distances_of_every_point_do(points, echoes, corridor):
-    """The corridor test prunes the segments too far from the points' centre to answer yes: the
-    answer is the one the distances to every segment give."""
+@given(polylines, st.lists(st.tuples(coords, coords), min_size=1, max_size=20))
+def test_distances_are_each_points_distance_from_the_path(points, queries):
     index = PathIndex(points)
-    xy, slack = [(x, y) for x, y, _ in echoes], [m for _, _, m in echoes]
-    brute = any(scalar_distance(index.points, (x, y)) - m < corridor for (x, y), m in zip(xy, slack))
-    assert index.any_within(xy, slack, corridor) == brute
+    assert index.distances(queries).tolist() == pytest.approx([scalar_distance(index.points, q) for q in queries], abs=1e-9)
 
 
 @settings(max_examples=100, deadline=None)

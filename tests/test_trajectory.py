@@ -37,7 +37,7 @@ steps = st.tuples(st.floats(0.005, 0.2), st.floats(-math.pi, math.pi))
 @settings(max_examples=200, deadline=None)
 @given(st.lists(steps, min_size=1, max_size=150), st.floats(0.1, 1.0), st.floats(0.2, 3.0), st.booleans(),
        st.floats(0.0, 1.0))
-def test_the_profile_is_the_sequential_passes_and_keeps_its_limits(walk, v_max, a_max, stop_at_end, start_speed):
+def test_the_profile_is_the_fastest_within_its_limits(walk, v_max, a_max, stop_at_end, start_speed):
     points = [(0.0, 0.0)]
     for hop, angle in walk:
         points.append((points[-1][0] + hop * math.cos(angle), points[-1][1] + hop * math.sin(angle)))
@@ -56,5 +56,5 @@ def test_repeated_points_are_dropped_and_too_few_are_refused():
     assert trajectory.xy == [(0.0, 0.0), (0.5, 0.0), (1.0, 0.0)]
     with pytest.raises(TrajectoryError, match="at least two distinct points"):
         from_path("one", [(1.0, 2.0), (1.0, 2.0)], 0.5, 1.0)
-    with pytest.raises(TrajectoryError, match=r"\(x, y\) points"):
+    with pytest.raises(TrajectoryError, match="at least two distinct points"):
         from_path("none", [], 0.5, 1.0)

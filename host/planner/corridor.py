@@ -37,7 +37,7 @@ class CorridorQueries:
         corridor = self.r_robot + self.margin / 2
         points, origins = np.asarray(o.points, dtype=float), np.asarray(o.origins, dtype=float)
         across = np.hypot(*(points - origins).T) * CONE_HALF_TAN
-        return self.current.any_within(points, across, corridor)
+        return bool(np.any(self.current.distances(points) - across < corridor))
 
     def _blocking(self, s_robot: float, inside_m: float = 0.0):
         """The nearest known obstacle that reaches into the robot's corridor within the safety

@@ -11,24 +11,23 @@ LOCATED_KEPT = 256  # whole-path answers remembered (a few obstacles' centres as
 
 class PathIndex:
     def __init__(self, points):
-        xy = np.array(points, dtype=float).reshape(-1, 2)
-        self.points = list(zip(xy[:, 0].tolist(), xy[:, 1].tolist()))
+        self.points = [(float(x), float(y)) for x, y in points]
+        self.s = [0.0]
+        for a, b in zip(self.points, self.points[1:]):
+            self.s.append(self.s[-1] + math.dist(a, b))
+        xy = np.array(self.points, dtype=float).reshape(-1, 2)
         self._start, self._delta = xy[:-1], np.diff(xy, axis=0)
         self._seg2 = np.einsum("ij,ij->i", self._delta, self._delta)
         self._seg = np.sqrt(self._seg2)
-        s = np.concatenate(([0.0], np.cumsum(self._seg)))
-        self.s = s.tolist()
-        # Per coordinate, contiguous, for locate: a segment too short for its inverse square
-        # length (zero, or under 1e-154 m) has an inverse of 0: its nearest point is its start.
-        self._x0, self._y0 = self._start[:, 0].copy(), self._start[:, 1].copy()
-        self._dx, self._dy = self._delta[:, 0].copy(), self._delta[:, 1].copy()
-        with np.errstate(over="ignore", divide="ignore"):
-            inverse = 1.0 / self._seg2
-        self._inv_seg2 = np.where(np.isfinite(inverse), inverse, 0.0)
-        self._s0 = s[:-1]
+        self._s0 = np.array(self.s[:-1])
         # A segment's length as the arc length sees it: one shorter than the arc length's
         # resolution has none (point_at divides by the same).
-        self._span = np.diff(s)
+        self._span = np.diff(np.array(self.s))
+        # For locate, per coordinate; a zero-length segment's squared length counts as infinite,
+        # so the projection onto it is 0: its nearest point is its start.
+        self._x0, self._y0 = self._start[:, 0], self._start[:, 1]
+        self._dx, self._dy = self._delta[:, 0], self._delta[:, 1]
+        self._safe_seg2 = np.where(self._seg2 > 0, self._seg2, np.inf)
         self._hint = 0
         self._progress_of, self._progress = None, 0.0
         self._located: dict = {}  # whole-path answers by point: the planner asks again for the same obstacle
@@ -56,7 +55,7 @@ class PathIndex:
                 return known
         dx, dy = self._dx[lo:hi], self._dy[lo:hi]
         wx, wy = px - self._x0[lo:hi], py - self._y0[lo:hi]
-        f = (wx * dx + wy * dy) * self._inv_seg2[lo:hi]
+        f = (wx * dx + wy * dy) / self._safe_seg2[lo:hi]
         np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)  # np.clip's wrapper costs more than the work
         gx, gy = wx - f * dx, wy - f * dy
         k = int(np.argmin(np.hypot(gx, gy)))
@@ -78,32 +77,9 @@ class PathIndex:
         """Each point's distance from the path, the size of locate's offset, for many at once."""
         xy = np.asarray(points, dtype=float).reshape(-1, 2)
         wx, wy = xy[:, :1] - self._x0, xy[:, 1:] - self._y0
-        f = (wx * self._dx + wy * self._dy) * self._inv_seg2
+        f = (wx * self._dx + wy * self._dy) / self._safe_seg2
         np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)
         return np.hypot(wx - f * self._dx, wy - f * self._dy).min(axis=1)
-
-    def any_within(self, points, slack, corridor: float) -> bool:
-        """Whether any point's distance from the path, less its slack, is under `corridor`:
-        any(distances(points) - slack < corridor), on the segments that can answer yes alone.
-        A segment further than max |p - c| + corridor + max slack from the points' centre c is
-        further than corridor + slack from every point (the triangle inequality)."""
-        xy = np.asarray(points, dtype=float).reshape(-1, 2)
-        slack = np.asarray(slack, dtype=float)
-        if len(xy) == 0 or len(self._x0) == 0:
-            return False
-        centre = xy.mean(axis=0)
-        reach = float(np.hypot(*(xy - centre).T).max()) + corridor + float(slack.max())
-        cx, cy = centre[0] - self._x0, centre[1] - self._y0
-        f = (cx * self._dx + cy * self._dy) * self._inv_seg2
-        np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)
-        near = np.hypot(cx - f * self._dx, cy - f * self._dy) <= reach
-        if not near.any():
-            return False
-        x0, y0, dx, dy, inv = self._x0[near], self._y0[near], self._dx[near], self._dy[near], self._inv_seg2[near]
-        wx, wy = xy[:, :1] - x0, xy[:, 1:] - y0
-        f = (wx * dx + wy * dy) * inv
-        np.minimum(np.maximum(f, 0.0, out=f), 1.0, out=f)
-        return bool(np.any(np.hypot(wx - f * dx, wy - f * dy).min(axis=1) - slack < corridor))
 
     def progress(self, p) -> float:
         """Arc length of the robot's position, searched near the last answer (cheap each cycle;

@@ -62,52 +62,44 @@ class Trajectory:
 def from_path(name: str, xy, max_speed_m_s: float, max_accel_m_s2: float, heading_rad: float = 0.0,
               stop_at_end: bool = True, start_speed_m_s: float = 0.0) -> Trajectory:
     """Speed profile along the polyline `xy`: forward and backward passes of the acceleration
-    limit over the curvature-limited speed.
-
-    Vectorised (a detour's profile is made within a control cycle): in the squared speed u the
-    forward pass u_i = min(u_max_i, u_(i-1) + 2 a ds_i) is a running minimum of u_max_i - 2 a s_i,
-    offset back by 2 a s_i, and the backward pass the same from the end.
-    """
-    raw = np.asarray(xy, dtype=float)
-    if raw.ndim != 2 or raw.shape[1] != 2:
-        raise TrajectoryError(f"trajectory {name}: needs (x, y) points, got an array of shape {raw.shape}")
-    # A point within a micrometre of the last one kept is dropped: where no two neighbours are
-    # that close, every point is kept; otherwise each is compared with the last kept.
-    keep = list(range(len(raw)))
-    if not np.all(np.hypot(*np.diff(raw, axis=0).T) > 1e-6):
-        keep = [0]
-        for i in range(1, len(raw)):
-            if math.dist(raw[i], raw[keep[-1]]) > 1e-6:
-                keep.append(i)
-    xy_arr = raw[keep]
-    n = len(xy_arr)
-    if n < 2:
+    limit over the curvature-limited speed."""
+    pts = [(float(x), float(y)) for x, y in xy]
+    if not pts:
+        raise TrajectoryError(f"trajectory {name}: needs at least two distinct points")
+    clean = [pts[0]]
+    for p in pts[1:]:
+        if math.dist(p, clean[-1]) > 1e-6:
+            clean.append(p)
+    if len(clean) < 2:
         raise TrajectoryError(f"trajectory {name}: needs at least two distinct points")
     if not (max_speed_m_s > 0 and max_accel_m_s2 > 0):
         raise TrajectoryError(f"trajectory {name}: speed and acceleration limits must be positive")
+    xy_arr = np.array(clean)
     hop = np.hypot(*np.diff(xy_arr, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(hop)])
-    # The centripetal limit from the Menger curvature of each point's neighbours.
+    s = [0.0] + np.cumsum(hop).tolist()
+    n = len(clean)
+    # The centripetal limit from the Menger curvature of each point's neighbours (vectorised: a
+    # detour is planned within one control cycle).
     a, b, c = xy_arr[:-2], xy_arr[1:-1], xy_arr[2:]
     area2 = np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
     d = hop[:-1] * hop[1:] * np.hypot(*(c - a).T)
     with np.errstate(divide="ignore", invalid="ignore"):
         k = np.where(d > 0, 2.0 * area2 / d, 0.0)
         bend = np.where(k > 1e-9, np.sqrt(max_accel_m_s2 / np.maximum(k, 1e-300)), max_speed_m_s)
-    vmax = np.concatenate([[max_speed_m_s], np.minimum(bend, max_speed_m_s), [max_speed_m_s]])
+    vmax = [max_speed_m_s] + np.minimum(bend, max_speed_m_s).tolist() + [max_speed_m_s]
     vmax[0] = min(vmax[0], max(0.0, start_speed_m_s))
     if stop_at_end:
         vmax[-1] = 0.0
-    two_a_s = 2.0 * max_accel_m_s2 * s
-    u = np.minimum.accumulate(vmax ** 2 - two_a_s) + two_a_s
-    u = np.minimum(u, np.minimum.accumulate((u + two_a_s)[::-1])[::-1] - two_a_s)
-    v = np.sqrt(np.maximum(u, 0.0))
-    mean = 0.5 * (v[1:] + v[:-1])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dt = np.where(mean > 1e-9, hop / mean, 0.0)
-    t = np.concatenate([[0.0], np.cumsum(dt)])
-    return Trajectory(name, s.tolist(), list(zip(xy_arr[:, 0].tolist(), xy_arr[:, 1].tolist())), t.tolist(),
-                      v.tolist(), heading_rad, float(t[-1]))
+    v = vmax[:]
+    for i in range(1, n):
+        v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * max_accel_m_s2 * (s[i] - s[i - 1])))
+    for i in range(n - 2, -1, -1):
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * max_accel_m_s2 * (s[i + 1] - s[i])))
+    t = [0.0]
+    for i in range(1, n):
+        mean = 0.5 * (v[i] + v[i - 1])
+        t.append(t[-1] + ((s[i] - s[i - 1]) / mean if mean > 1e-9 else 0.0))
+    return Trajectory(name, s, clean, t, v, heading_rad, t[-1])
 
 
 def line(length_m=2.0, speed_m_s=0.3, accel_m_s2=0.5, start=(0.0, 0.0), heading_rad=0.0, step_m=0.02):
