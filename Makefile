@@ -124,10 +124,12 @@ demo: firmware venv
 	$(VPY) -m host.cli demo --out out/demo
 	$(VPY) -m host.cli demo --disturbed --out out/demo-disturbed
 	$(VPY) -m host.cli demo --disturbed --room --out out/demo-room
+	$(VPY) -m host.cli demo --disturbance combined+40% --room --out out/demo-room-strong
 
 bench: venv
 	$(VPY) tools/bench.py
 	$(VPY) tools/bench_control.py
+	$(VPY) tools/bench_planning.py
 
 bench-fil: firmware fil venv
 	$(VPY) tools/bench_fil.py
