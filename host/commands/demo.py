@@ -79,7 +79,7 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     (out / "demo.json").write_text(json.dumps(dict(result=result, rows=record.rows,
                                                    events=[e.__dict__ for e in session.planner.events]), default=str))
-    _plot(out / "demo.png", record, session.planner, emulator, robot)
+    _plot(out / "demo.png", record, session.planner, emulator, robot, f"{args.controller.upper()}, {_label(args)}")
     _print(result, args)
     print(f"wrote {out / 'demo.png'} and {out / 'demo.json'}")
     return 0
@@ -105,13 +105,15 @@ def _result(record, planner, emulator, robot, track) -> dict:
                 planner_us_max=round(planner_us[-1], 1), detours=sum(e.kind == "detour" for e in planner.events))
 
 
-def _print(result: dict, args) -> None:
+def _label(args) -> str:
     label = {"none": "nominal", "combined-40%": "with the combined disturbances (motors 40 % weak)",
              "combined+40%": "with the combined disturbances (motors 40 % strong)"}.get(
         args.disturbance, f"with the disturbance {args.disturbance}")
-    if args.room:
-        label += ", in a walled room, localized against its walls"
-    print(f"the paper's two-obstacle experiment, {args.controller} with avoidance, {label}:")
+    return label + (", in a walled room, localized against its walls" if args.room else "")
+
+
+def _print(result: dict, args) -> None:
+    print(f"the paper's two-obstacle experiment, {args.controller} with avoidance, {_label(args)}:")
     if result["time_s"]:
         arrival = f"{result['time_s']:.2f} s"
     elif result["odometry_time_s"]:
@@ -134,7 +136,7 @@ def _print(result: dict, args) -> None:
         print(f"  {name:<44}{value}")
 
 
-def _plot(path, record, planner, emulator, robot) -> None:
+def _plot(path, record, planner, emulator, robot, label: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -162,6 +164,6 @@ def _plot(path, record, planner, emulator, robot) -> None:
         ax.set_xlim(-0.5, 4.6)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
-    ax.set_title("two obstacles on a straight track (paper Fig. 8): FAPC with elliptical detours")
+    ax.set_title(f"two obstacles on a straight track (paper Fig. 8), elliptical detours:\n{label}", fontsize=10)
     fig.savefig(path, bbox_inches="tight")
     plt.close(fig)
