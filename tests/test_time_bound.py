@@ -28,7 +28,7 @@ def test_along_a_wheel_the_bound_is_the_straight_lines_closed_form(tmp_path):
     closed_form = (4.0 - v * v / a) / v + 2 * v / a
     held = next(line for line in result.stdout.splitlines() if "held at 0" in line)
     assert float(held.split(":")[-1].strip(" s")) == pytest.approx(closed_form, abs=0.01)
-    best = next(line for line in result.stdout.splitlines() if "best heading" in line)
+    best = next(line for line in result.stdout.splitlines() if "30 degrees off" in line)
     assert float(best.split(":")[-1].strip(" s")) < closed_form  # two wheels at cos 30 share it
 
 

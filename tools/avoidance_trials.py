@@ -30,10 +30,12 @@ def main(argv=None):
     parser.add_argument("--trials", type=int, default=12)
     parser.add_argument("--first", type=int, default=1, help="the first world's seed (201: worlds 201-400 with --trials 200)")
     parser.add_argument("--disturbed", action="store_true")
-    parser.add_argument("--disturbance", default="combined-40%", choices=sorted(DISTURBANCES),
-                        help="with --disturbed (default combined-40%%)")
+    parser.add_argument("--disturbance", default=None, choices=sorted(DISTURBANCES),
+                        help="the disturbance of --disturbed (default combined-40%%); given, it implies --disturbed")
     parser.add_argument("--room", action="store_true")
     args = parser.parse_args(argv)
+    args.disturbed = args.disturbed or args.disturbance is not None
+    args.disturbance = args.disturbance or "combined-40%"
     sim_device.register()
     robot, cfg = load_robot(), load_controller_config()
     bad = arrived = 0

@@ -1,16 +1,20 @@
 """The least time the wheels allow for the path a demo run drove: why the 11 s cannot hold with weak motors.
 
 Reads a `kiwi demo` JSON log (demo.json) and the robot description. Along the true path, each
-stretch ds in direction theta asks of the busiest wheel f * v, where f = max_i |J_i(theta - h)|
-is the busiest wheel's share of a unit translation at body heading h (docs/kinematics.md); that
-wheel gives at most the motor gain times the no-load surface speed. Starting and ending at rest
-under the acceleration limit, the fastest possible traversal of that same path is
+stretch ds in direction theta, the body at heading h turning by dh over it, asks of the busiest
+wheel f * v, where f = max_i |J_i (cos(theta - h), sin(theta - h), dh / ds)| is the busiest
+wheel's share of a unit translation (docs/kinematics.md; a turn adds L dh/ds to every wheel,
+which can lower the busiest one). That wheel gives at most the motor gain times the no-load
+surface speed W. Starting and ending at rest under the acceleration limit a, the fastest
+traversal of that same path with that same heading profile is
 
-    T >= integral ds / min(W / f, sqrt(2 a s), sqrt(2 a (L - s))),
+    T >= integral ds / min(W / f, sqrt(2 a s), sqrt(2 a (L - s))):
 
-a lower bound on any controller's time over it (turning, feedback headroom, the link's delay and
-the cruise speed only add; a is the robot description's acceleration limit, or --accel). Printed for the headings the run had, for the heading held at 0 (sensor 1 along the
-track, as in the paper), and for the best heading at every point (f = cos 30 deg, where no
+feedback headroom, the link's delay and the cruise speed only add. a is the robot description's
+acceleration limit (an assumption of trajectory planning, config/robot.toml), or --accel (the
+floor's grip, mu g = 5.9 m/s^2, is the physical one). Printed for the run's own heading profile,
+for the heading held at 0 (sensor 1 along the track, as in the paper), and for the body held
+30 degrees off the motion (the least share without turning: two wheels at cos 30; then no
 sensor looks along the motion). Prints figures; asserts nothing.
 Usage: python tools/time_bound.py out/demo-disturbed/demo.json [--accel 1.0]
 """
@@ -27,9 +31,10 @@ from host.kinematics import Kinematics  # noqa: E402
 from host.robot import load_robot  # noqa: E402
 
 
-def busiest_share(kinematics, direction_rad: float) -> float:
-    """The largest wheel speed a unit translation in this body-frame direction asks."""
-    speeds = kinematics.wheel_speeds_from_body_twist(math.cos(direction_rad), math.sin(direction_rad), 0.0)
+def busiest_share(kinematics, direction_rad: float, turn_per_m: float = 0.0) -> float:
+    """The largest wheel speed a unit translation in this body-frame direction asks, turning the
+    body by turn_per_m radians per metre as it goes."""
+    speeds = kinematics.wheel_speeds_from_body_twist(math.cos(direction_rad), math.sin(direction_rad), turn_per_m)
     return float(max(abs(s) for s in speeds))
 
 
@@ -55,10 +60,13 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         log = json.loads(pathlib.Path(args.log).read_text())
-        rows, disturbance = log["rows"], log["result"].get("disturbance", "combined-40%")
+        result, rows = log["result"], log["rows"]
+        disturbance = result["disturbance"]
         gain = DISTURBANCES[disturbance].options.get("gain", 1.0)
-    except (OSError, ValueError, KeyError) as exc:
-        print(f"time_bound: {args.log}: not a kiwi demo log ({exc})", file=sys.stderr)
+        path = [(float(r["true_x_m"]), float(r["true_y_m"]), float(r["true_heading_rad"])) for r in rows]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        print(f"time_bound: {args.log}: not a kiwi demo log naming its disturbance ({type(exc).__name__}: {exc})",
+              file=sys.stderr)
         return 2
     robot = load_robot()
     kinematics = Kinematics(robot)
@@ -67,26 +75,29 @@ def main(argv=None):
     if not accel > 0:
         print(f"time_bound: --accel {args.accel} must be > 0", file=sys.stderr)
         return 2
-    run, held, best, length = [], [], [], 0.0
-    best_share = busiest_share(kinematics, math.radians(30.0))
-    for a, b in zip(rows, rows[1:]):
-        ds = math.hypot(b["true_x_m"] - a["true_x_m"], b["true_y_m"] - a["true_y_m"])
+    run, held, offset, length = [], [], [], 0.0
+    offset_share = busiest_share(kinematics, math.radians(30.0))
+    for (x0, y0, h0), (x1, y1, h1) in zip(path, path[1:]):
+        ds = math.hypot(x1 - x0, y1 - y0)
         if ds < 1e-6:
             continue
-        theta = math.atan2(b["true_y_m"] - a["true_y_m"], b["true_x_m"] - a["true_x_m"])
-        run.append((ds, busiest_share(kinematics, theta - a["true_heading_rad"])))
+        theta = math.atan2(y1 - y0, x1 - x0)
+        turn = math.atan2(math.sin(h1 - h0), math.cos(h1 - h0)) / ds
+        run.append((ds, busiest_share(kinematics, theta - h0, turn)))
         held.append((ds, busiest_share(kinematics, theta)))
-        best.append((ds, best_share))
+        offset.append((ds, offset_share))
         length += ds
     if not run:
         print(f"time_bound: {args.log}: the run did not move", file=sys.stderr)
         return 2
-    taken = log["result"].get("time_s") or log["result"].get("odometry_time_s")
+    taken = result.get("time_s") or result.get("odometry_time_s")
     print(f"{args.log}: disturbance {disturbance} (motor gain {gain:g}: a wheel's top speed {top:.3f} m/s), "
           f"path {length:.2f} m, the run took {taken if taken is None else round(taken, 2)} s; "
           f"acceleration limit {accel:g} m/s^2")
-    for label, stretches in (("with the run's own headings", run), ("with the heading held at 0 (sensor 1 along "
-                             "the track)", held), ("with the best heading everywhere (no sensor along the motion)", best)):
+    profiles = (("with the run's own headings and turns", run),
+                ("with the heading held at 0 (sensor 1 along the track)", held),
+                ("with the body 30 degrees off the motion (no sensor along it)", offset))
+    for label, stretches in profiles:
         print(f"  least time {label}: {least_time(stretches, top, accel):.2f} s")
     return 0
 
