@@ -20,9 +20,8 @@ import sim_device  # noqa: E402
 from host.control.config import load_controller_config  # noqa: E402
 from host.eval.avoidance_runs import avoidance_run, random_world  # noqa: E402
 from host.eval.cases import DISTURBANCES  # noqa: E402
-from host.localization.wall_map import WallMap  # noqa: E402
+from host.eval.runner import world_map  # noqa: E402
 from host.robot import load_robot  # noqa: E402
-from sim_device.world import load_world  # noqa: E402
 
 
 def main(argv=None):
@@ -42,7 +41,7 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.first, args.first + args.trials):
             world = random_world(pathlib.Path(tmp), seed, args.room)
-            wall_map = WallMap.from_world(load_world(world), walls_only=True) if args.room else None
+            wall_map = world_map(str(world), walls_only=True) if args.room else None
             r = avoidance_run(world, seed, args.disturbed, robot, cfg, wall_map=wall_map,
                               disturbance=args.disturbance)
             ok = r["collisions"] == 0 and (r["arrived"] or r["stopped"])

@@ -15,18 +15,13 @@ import pathlib
 import statistics
 import sys
 import time
-import urllib.parse
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
 import sim_device  # noqa: E402
 from host.control.config import load_controller_config  # noqa: E402
-from host.control.session import ControlSession  # noqa: E402
-from host.eval.avoidance_runs import CRUISE_M_S, TRACK_LENGTH_M  # noqa: E402
-from host.eval.cases import DISTURBANCES, make_controller  # noqa: E402
+from host.eval.avoidance_runs import avoidance_run  # noqa: E402
 from host.eval.runner import world_map  # noqa: E402
-from host.link import Link  # noqa: E402
-from host.planner import trajectory as tr  # noqa: E402
 from host.planner.avoidance import AvoidancePlanner  # noqa: E402
 from host.robot import load_robot  # noqa: E402
 
@@ -70,27 +65,10 @@ class TimedPlanner(AvoidancePlanner):
         self.cycles.append((wall / 1e3, cpu / 1e3, what))
 
 
-def run_case(world: str, disturbance: str, seed: int, robot, cfg) -> list:
-    options = {"seed": seed, **DISTURBANCES[disturbance].options}
-    link = Link.open(f"emu://{world}?{urllib.parse.urlencode(options)}")
-    link.connect()
-    accel = robot.limits.max_accel_m_s2
-    planners = []
-
-    def factory(path):
-        planners.append(TimedPlanner(robot, cfg, path, CRUISE_M_S, accel))
-        return planners[-1]
-
-    try:
-        emu = link.port.emulator
-        session = ControlSession(link, robot, make_controller("fapc", robot, cfg),
-                                 tr.line(TRACK_LENGTH_M, CRUISE_M_S, accel, step_m=0.1), cfg, origin=emu.plant.pose,
-                                 emulator=emu, settle_s=1.0, planner_factory=factory,
-                                 wall_map=world_map(world, walls_only=True) if world.endswith("_lab") else None)
-        session.run()
-    finally:
-        link.close()
-    planner = planners[0]
+def run_case(world: str, disturbance: str, seed: int, robot, cfg) -> tuple[list, list]:
+    """One run of the paper's experiment: the timed planner's cycles and the queries after each."""
+    planner = avoidance_run(world, seed, disturbance != "none", robot, cfg, disturbance=disturbance,
+                            wall_map=world_map(world, walls_only=True), planner_class=TimedPlanner)["planner"]
     # The queries recorded at update k + 1 were asked in cycle k, after its update.
     return planner.cycles, planner.query_cycles[1:] + [planner.queries_ns / 1e3]
 

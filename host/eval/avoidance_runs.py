@@ -11,18 +11,21 @@ TRACK_LENGTH_M = 4.0
 CRUISE_M_S = 0.5  # the two-obstacle experiment's cruise speed (the demo's target figures are at it)
 
 
-# The room of scenarios/two_obstacles_lab.toml, for random worlds with walls.
-ROOM_BOUNDS = dict(x_min_m=-1.0, x_max_m=5.5, y_min_m=-1.5, y_max_m=1.5)
+ROOM = "two_obstacles_lab"  # the paper's track in a walled room: random worlds with walls take its bounds
 
 
 def random_world(directory: pathlib.Path, seed: int, room: bool = False) -> pathlib.Path:
     """1-3 circles of radius 0.10-0.20 m within 0.25 m of the line 0 -> 4 m, 1.1-1.8 m apart;
-    room: inside the walls of the paper's track in a room (ROOM_BOUNDS)."""
+    room: inside the walls of the paper's track in a room (scenarios/two_obstacles_lab.toml)."""
+    from sim_device.world import load_world, scenario_path
+
     rng = random.Random(seed)
     lines = [f'name = "random{seed}"', 'description = "seeded random obstacles near the line"', "[start]",
              "x_m = 0.0", "y_m = 0.0", "heading_deg = 0.0"]
     if room:
-        lines += ["[bounds]", *(f"{k} = {v}" for k, v in ROOM_BOUNDS.items()), "walls_at_bounds = true"]
+        b = load_world(scenario_path(ROOM)).bounds
+        lines += ["[bounds]", f"x_min_m = {b.x_min_m}", f"x_max_m = {b.x_max_m}", f"y_min_m = {b.y_min_m}",
+                  f"y_max_m = {b.y_max_m}", "walls_at_bounds = true"]
     x = rng.uniform(1.1, 1.6)
     while x < 3.6:
         lines += ["[[circle]]", f"x_m = {x:.2f}", f"y_m = {rng.uniform(-0.25, 0.25):.2f}",
@@ -40,10 +43,11 @@ def rows_at_rejoins(rows, events) -> list[dict]:
 
 
 def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc",
-                  wall_map=None, disturbance: str = "combined-40%") -> dict:
+                  wall_map=None, disturbance: str = "combined-40%", planner_class=None) -> dict:
     """FAPC with avoidance along the x axis from where the world starts the robot; the outcome.
 
     disturbed: under `disturbance` (a name of host.eval.cases.DISTURBANCES), else none.
+    planner_class: the AvoidancePlanner or a subclass of it (a benchmark's timed one).
 
     arrived: the run followed its track to the end without a stop (under wheel slip odometry
     drifts, so where the robot truly ends is reported apart, as end_error_cm).
@@ -54,6 +58,8 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
     from host.planner import trajectory as tr
     from host.planner.avoidance import AvoidancePlanner
 
+    planner_class = planner_class or AvoidancePlanner
+
     options = {"seed": seed, **(DISTURBANCES[disturbance].options if disturbed else {})}
     link = Link.open(f"emu://{world}?{urllib.parse.urlencode(options)}")
     link.connect()
@@ -63,7 +69,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
         session = ControlSession(link, robot, make_controller(controller, robot, cfg),
                                  tr.line(TRACK_LENGTH_M, CRUISE_M_S, accel, step_m=0.1), cfg, origin=emu.plant.pose,
                                  emulator=emu, wall_map=wall_map,
-                                 planner_factory=lambda p: AvoidancePlanner(robot, cfg, p, CRUISE_M_S, accel))
+                                 planner_factory=lambda p: planner_class(robot, cfg, p, CRUISE_M_S, accel))
         record = session.run()
     finally:
         link.close()
@@ -76,7 +82,7 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
                 end_error_cm=100 * math.dist((end["true_x_m"], end["true_y_m"]), goal), rejoin_cm=rejoins,
                 detours=sum(e.kind in ("detour", "chain") for e in planner.events),
                 planner_max_us=max(record.planner_us),
-                events=[e.kind for e in planner.events], record=record,
+                events=[e.kind for e in planner.events], record=record, planner=planner,
                 # Each encoder's unbiased zero (the emulator reads floor(angle + phase)): the truth
                 # the session's fit is compared with.
                 encoder_zero_truth=[p - 0.5 for p in emu._encoder_phase])  # noqa: SLF001
