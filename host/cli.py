@@ -31,7 +31,7 @@ def main(argv=None) -> int:
     from host.link import LinkError
     from host.planner.trajectory import TrajectoryError
     from host.robot import RobotConfigError
-    from sim_device.world import WorldError
+    from host.world.load import WorldError
 
     args = build_parser().parse_args(argv)
     try:

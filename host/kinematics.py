@@ -28,8 +28,13 @@ Servo targets (Mini SSC, 0-254, neutral 127): above neutral turns the motor coun
 faster towards 254; below neutral clockwise, faster towards 0. A positive wheel speed is a
 counter-clockwise target times the wheel's `wheels.direction` sign. Within `dead_zone_steps`
 of neutral the wheel does not turn; beyond, speed grows linearly from 0 at the dead-zone edge
-to the no-load surface speed at the end of the range. The inverse map adds the dead zone back
-so the commanded speed is reached, and sends neutral for a speed below half a step.
+to the no-load surface speed at the end of the range. The span from neutral to either end is
+one number (host/robot.py refuses a description whose neutral is not midway). There is one
+servo-target formula, `Kinematics.targets_from_commands`: a command u in [-1, 1] (a fraction of
+the span, dead zone included) is the target neutral + direction * u * span, rounded. Every
+controller sends its commands through it, and `kiwi wheels` / `kiwi drive` too, through
+`targets_from_wheel_speeds`, whose nominal motor map adds the dead zone back so the commanded
+speed is reached, and sends neutral for a speed below half a step.
 
 Odometry integrates cumulative encoder counts: count deltas (signed 16-bit differences, so the
 firmware's wrap modulo 2**16 is harmless) -> wheel travel -> body displacement (inverse
@@ -65,11 +70,21 @@ def _vector3(values, what: str) -> np.ndarray:
     return vector
 
 
+def servo_span_steps(servo) -> int:
+    """Steps from neutral to either end of the servo range: one span for both directions
+    (host/robot.py requires it of a description; a Servo built by hand is checked here)."""
+    if servo.ccw_span_steps != servo.cw_span_steps:
+        raise ValueError(f"servo span must be the same both ways: {servo.cw_span_steps} steps below neutral "
+                         f"{servo.neutral}, {servo.ccw_span_steps} above")
+    return servo.ccw_span_steps
+
+
 class Kinematics:
     """Forward and inverse kinematics and the servo map of one robot description."""
 
     def __init__(self, robot: Robot):
         self.robot = robot
+        self.span_steps = servo_span_steps(robot.servo)
         self.angles_rad = np.array(robot.wheels.angles_rad)
         self.center_distance_m = robot.wheels.center_distance_m
         self.max_wheel_speed_m_s = robot.max_wheel_speed_m_s
@@ -116,11 +131,41 @@ class Kinematics:
         return speeds * factor, factor
 
     def _dead_zone(self, dead_zone_steps: float | None) -> float:
-        servo = self.robot.servo
         zone = self.robot.motor.dead_zone_steps if dead_zone_steps is None else float(dead_zone_steps)
-        if not 0.0 <= zone < min(servo.ccw_span_steps, servo.cw_span_steps):
+        if not 0.0 <= zone < self.span_steps:
             raise ValueError(f"dead zone of {dead_zone_steps!r} steps is outside the servo range")
         return zone
+
+    def targets_from_commands(self, commands) -> tuple[int, int, int]:
+        """The one servo-target formula: three commands u in [-1, 1], fractions of the span beyond
+        neutral with the dead zone included (u = 1 full speed in the wheel's positive direction),
+        give the targets neutral + direction * u * span, rounded to the nearest step (half to
+        even), within min_target..max_target. Every controller (host/control) and `kiwi wheels` /
+        `kiwi drive` (through targets_from_wheel_speeds) send their targets through it."""
+        servo = self.robot.servo
+        span, neutral, low, high = self.span_steps, servo.neutral, servo.min_target, servo.max_target
+        out = []
+        for u, d in zip(commands, self.robot.wheels.direction):
+            u = max(-1.0, min(1.0, u)) * d
+            out.append(int(max(low, min(high, round(neutral + u * span)))))
+        return tuple(out)
+
+    def commands_from_targets(self, targets) -> tuple[float, float, float]:
+        """The inverse of targets_from_commands (to the step): the command each target stands for."""
+        neutral, span = self.robot.servo.neutral, self.span_steps
+        return tuple((t - neutral) * d / span for t, d in zip(targets, self.robot.wheels.direction))
+
+    def commands_from_wheel_speeds(self, wheel_speeds_m_s, dead_zone_steps: float | None = None) -> list[float]:
+        """The nominal motor map's commands (fractions of the span, dead zone added back) that
+        make the wheels turn at these speeds (m/s); 0 for a speed below half a step beyond the
+        dead zone. Speeds beyond the no-load speed give more than 1 (full speed, once sent)."""
+        zone = self._dead_zone(dead_zone_steps)
+        span, v_max = self.span_steps, self.max_wheel_speed_m_s
+        commands = []
+        for speed in _vector3(wheel_speeds_m_s, "wheel speeds"):
+            steps = abs(speed) / v_max * (span - zone)
+            commands.append(0.0 if steps < 0.5 else math.copysign((zone + steps) / span, speed))
+        return commands
 
     def targets_from_wheel_speeds(self, wheel_speeds_m_s,
                                   dead_zone_steps: float | None = None) -> tuple[int, int, int]:
@@ -129,20 +174,7 @@ class Kinematics:
         `dead_zone_steps` overrides the configured dead zone (e.g. a controller's estimate).
         Speeds beyond the no-load speed give the end of the range.
         """
-        servo = self.robot.servo
-        zone = self._dead_zone(dead_zone_steps)
-        motor_speeds = _vector3(wheel_speeds_m_s, "wheel speeds") * self.direction
-        targets = []
-        for speed in motor_speeds:
-            span = servo.ccw_span_steps if speed > 0 else servo.cw_span_steps
-            steps = abs(speed) / self.max_wheel_speed_m_s * (span - zone)
-            if steps < 0.5:
-                targets.append(servo.neutral)
-                continue
-            offset = math.floor(zone + steps + 0.5)
-            target = servo.neutral + offset if speed > 0 else servo.neutral - offset
-            targets.append(min(max(target, servo.min_target), servo.max_target))
-        return tuple(targets)
+        return self.targets_from_commands(self.commands_from_wheel_speeds(wheel_speeds_m_s, dead_zone_steps))
 
     def wheel_speeds_from_targets(self, targets, dead_zone_steps: float | None = None) -> np.ndarray:
         """Wheel speeds (m/s) these servo targets give: zero in the dead zone, then linear."""
@@ -156,8 +188,8 @@ class Kinematics:
             offset = target - servo.neutral
             if abs(offset) <= zone:
                 continue
-            span = servo.ccw_span_steps if offset > 0 else servo.cw_span_steps
-            speeds[i] = math.copysign((abs(offset) - zone) / (span - zone) * self.max_wheel_speed_m_s, offset)
+            speeds[i] = math.copysign((abs(offset) - zone) / (self.span_steps - zone) * self.max_wheel_speed_m_s,
+                                      offset)
         return speeds * self.direction
 
 

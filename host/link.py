@@ -20,14 +20,16 @@ class LinkError(Exception):
 
 @dataclass(frozen=True)
 class Sample:
-    """One STATE frame, unwrapped: MCU time t_mcu_s of the sample, cumulative counts."""
+    """One STATE frame, unwrapped into what the host uses: MCU time t_mcu_s of the sample,
+    cumulative counts, the latest sonar reading in metres (converted here, once)."""
     t_mcu_s: float
     t_host_s: float
     counts: tuple[int, int, int]
     ack_seq: int
     flags: int
-    sonar: msg.SonarReading
-    new_sonar: bool
+    sonar_sensor: int | None  # the sensor of the latest reading, None before the first
+    sonar_m: float | None  # its distance; None for no echo, or no reading yet
+    new_sonar: bool  # the reading is of a ping completed since the sample before
 
     @property
     def holding(self) -> bool:
@@ -170,8 +172,9 @@ class Link:
         self._last_ack = state.ack_seq
         new_sonar = state.sonar.sensor is not None and state.sonar.counter != self._sonar_counter
         self._sonar_counter = state.sonar.counter
+        cm = state.sonar.distance_cm
         return Sample(self._ticks_total * TICK_S, now, tuple(self._counts), state.ack_seq, state.flags,
-                      state.sonar, new_sonar)
+                      state.sonar.sensor, None if cm is None else cm / 100.0, new_sonar)
 
     def wait_for(self, kind, timeout_s: float):
         """The oldest unread event of a type (Sample, msg.Identify or dict), or None after timeout_s."""

@@ -226,7 +226,14 @@ def _check_consistency(robot: Robot, fail) -> None:
     if not servo.min_target < servo.neutral < servo.max_target:
         fail(f"servo.neutral = {servo.neutral} must lie strictly between servo.min_target = {servo.min_target} "
              f"and servo.max_target = {servo.max_target}")
-    usable = min(servo.ccw_span_steps, servo.cw_span_steps)
+    # One span both ways: the controllers' wheel model is linear in one command u in [-1, 1]
+    # (target = neutral + u * span, its slow rule spanning both directions), as is the emulator's
+    # motor; an asymmetric range would give each direction its own gain (docs/kinematics.md).
+    if servo.ccw_span_steps != servo.cw_span_steps:
+        fail(f"servo.neutral = {servo.neutral} must lie midway between servo.min_target = {servo.min_target} "
+             f"and servo.max_target = {servo.max_target} (one span for both directions; here "
+             f"{servo.cw_span_steps} steps below and {servo.ccw_span_steps} above)")
+    usable = servo.ccw_span_steps
     if motor.dead_zone_steps >= usable:
         fail(f"motor.dead_zone_steps = {motor.dead_zone_steps} leaves no usable servo range "
              f"(must be below {usable} steps)")

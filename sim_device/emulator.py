@@ -14,8 +14,8 @@ from sim_device.motor import MotorParams
 from sim_device.physics import Plant
 from sim_device.plant_params import PlantParams
 from sim_device.sonar_model import SonarArray
-from sim_device.world import load_world, scenario_path
-from sim_device.world_types import World
+from host.world.load import load_world, scenario_path
+from host.world.types import World
 
 MAX_PHYSICS_STEP_S = 0.015  # one telemetry period; the plant is stable far beyond it (docs/emulator-physics.md)
 

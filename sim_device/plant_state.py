@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from .plant_params import PlantParams
-from .world_types import World
+from host.world.types import World
 
 
 class PlantState:

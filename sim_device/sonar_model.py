@@ -6,7 +6,7 @@ import random
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
-from .world_types import World
+from host.world.types import World
 
 NO_ECHO_WIDTH_US = 18500.0  # PING))) datasheet: an ~18.5 ms pulse means no target
 

@@ -5,30 +5,21 @@ import pytest
 
 import sim_device
 from host.control.config import load_controller_config
-from host.control.session import ControlSession
 from host.eval.avoidance_runs import avoidance_run, random_world, rows_at_rejoins
-from host.eval.cases import make_controller
-from host.link import Link
 from host.planner import trajectory as tr
-from host.planner.avoidance import AvoidancePlanner
 from host.planner.detour import detour_offsets
 from host.robot import load_robot
+from host.run import RunSpec, run
 
 sim_device.register()
 ROBOT, CFG = load_robot(), load_controller_config()
 
 
 def run_world(path, seed=1, length=4.0, speed=0.5):
-    link = Link.open(f"emu://{path}?seed={seed}")
-    link.connect()
-    emu = link.port.emulator
-    ref = tr.line(length, speed, ROBOT.limits.max_accel_m_s2, step_m=0.1)
-    session = ControlSession(link, ROBOT, make_controller("fapc", ROBOT, CFG), ref, CFG, origin=emu.plant.pose,
-                             emulator=emu, planner_factory=lambda p: AvoidancePlanner(
-                                 ROBOT, CFG, p, speed, ROBOT.limits.max_accel_m_s2))
-    record = session.run()
-    link.close()
-    return emu, record, session.planner
+    accel = ROBOT.limits.max_accel_m_s2
+    outcome = run(RunSpec(ROBOT, CFG, f"emu://{path}?seed={seed}", reference=tr.line(length, speed, accel, step_m=0.1),
+                          avoid=True, planner_speed_m_s=speed, planner_accel_m_s2=accel))
+    return outcome.emulator, outcome.record, outcome.planner
 
 
 def test_the_paper_scenario_passes_both_obstacles_and_returns_to_the_line():

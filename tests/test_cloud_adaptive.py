@@ -9,10 +9,10 @@ import time
 import httpx
 import pytest
 
-from host.cloud.adapt_client import AdaptStream
-from host.cloud.adapt_session import FIELDS, AdaptSession
-from host.cloud.devserver import ROOT, ServiceProcess
-from host.cloud.gains_math import config_to_dict
+from host.cloud.robot.adapt import AdaptStream
+from host.cloud.service.adapt_session import AdaptSession
+from host.cloud.service.devserver import ROOT, ServiceProcess
+from host.cloud.shared.control_wire import TELEMETRY_FIELDS, config_to_dict
 from host.control.config import load_controller_config
 from host.control.fuzzy import memberships
 from host.control.wheel_model import WheelModel
@@ -43,7 +43,7 @@ def synthetic(n=1200, seed=3):
 
 
 def columns(samples):
-    return {"first_seq": samples[0][0], **{k: [s[i + 1] for s in samples] for i, k in enumerate(FIELDS)}}
+    return {"first_seq": samples[0][0], **{k: [s[i + 1] for s in samples] for i, k in enumerate(TELEMETRY_FIELDS)}}
 
 
 def effective(answer, speed=0.25):

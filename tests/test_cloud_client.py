@@ -8,13 +8,13 @@ import httpx
 import numpy as np
 import pytest
 
-from host.cloud.client import CloudClient
-from host.cloud.devserver import ServiceProcess
-from host.cloud.geometry import ObstacleSet
-from host.cloud.maps import random_world_dict
-from host.cloud.roadmap import PlanningParams, build_roadmap
-from host.cloud.wire import encode_roadmap
-from sim_device.world import world_from_dict
+from host.cloud.robot.client import CloudClient
+from host.cloud.service.devserver import ServiceProcess
+from host.cloud.shared.geometry import ObstacleSet
+from host.cloud.shared.roadmap import PlanningParams, build_roadmap
+from host.cloud.shared.wire import encode_roadmap
+from host.cloud.study.maps import random_world_dict
+from host.world.load import world_from_dict
 
 START, GOAL = (0.0, 0.0), (4.0, 0.0)
 

@@ -8,10 +8,10 @@ import httpx
 import numpy as np
 import pytest
 
-from host.cloud.devserver import ROOT, ServiceProcess
-from host.cloud.gains_client import GainsFetch, request_gains
-from host.cloud.gains_math import config_to_dict, inputs_hash
+from host.cloud.robot.gains import GainsFetch, request_gains
+from host.cloud.service.devserver import ROOT, ServiceProcess
 from host.cloud.service.gains_pool import GainsPool, Overdue
+from host.cloud.shared.control_wire import config_to_dict, inputs_hash
 from host.control.config import load_controller_config
 from host.control.lyapunov import lyapunov_p
 from host.robot import load_robot

@@ -4,11 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from host.cloud.geometry import ObstacleSet
-from host.cloud.maps import random_world
-from host.cloud.optimum import VisibilityGraph, optimum_bounds
-from host.cloud.roadmap import PlanningParams, build_roadmap, prm_star_neighbours
-from sim_device.world import load_world, scenario_path, world_from_dict
+from host.cloud.shared.geometry import ObstacleSet
+from host.cloud.shared.roadmap import PlanningParams, build_roadmap, prm_star_neighbours
+from host.cloud.study.maps import random_world
+from host.cloud.study.optimum import VisibilityGraph, optimum_bounds
+from host.world.load import load_world, scenario_path, world_from_dict
 
 WORLDS = [load_world(scenario_path(n)) for n in ("room", "corridor", "two_obstacles")] + [random_world(3)]
 

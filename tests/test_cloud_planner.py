@@ -4,13 +4,13 @@ import math
 import numpy as np
 import pytest
 
-from host.cloud.geometry import ObstacleSet
-from host.cloud.maps import free_queries, random_world
-from host.cloud.optimum import VisibilityGraph
-from host.cloud.planner import RoadmapPlanner
-from host.cloud.roadmap import PlanningParams, build_roadmap
-from host.cloud.shortcut import path_length_m, shortcut
-from sim_device.world import load_world, scenario_path
+from host.cloud.robot.planner import RoadmapPlanner
+from host.cloud.robot.shortcut import path_length_m, shortcut
+from host.cloud.shared.geometry import ObstacleSet
+from host.cloud.shared.roadmap import PlanningParams, build_roadmap
+from host.cloud.study.maps import free_queries, random_world
+from host.cloud.study.optimum import VisibilityGraph
+from host.world.load import load_world, scenario_path
 
 PARAMS = PlanningParams(kind="prm", node_count=1000, seed=0)
 

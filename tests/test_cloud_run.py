@@ -8,8 +8,8 @@ import tomllib
 import httpx
 import pytest
 
-from host.cloud.devserver import ROOT, ServiceProcess, free_port
-from sim_device.world import scenario_path
+from host.cloud.service.devserver import ROOT, ServiceProcess, free_port
+from host.world.load import scenario_path
 
 
 def kiwi(*args, timeout=120):

@@ -9,9 +9,9 @@ import httpx
 import pytest
 from websockets.sync.client import connect
 
-from host.cloud.devserver import ROOT, ServiceProcess
-from host.cloud.maps import random_world_dict
-from host.cloud.wire import decode_roadmap
+from host.cloud.service.devserver import ROOT, ServiceProcess
+from host.cloud.shared.wire import decode_roadmap
+from host.cloud.study.maps import random_world_dict
 
 TOKEN = "t0ken-for-the-tests-0123456789"
 

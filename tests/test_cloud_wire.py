@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
-from host.cloud.geometry import ObstacleSet
-from host.cloud.maps import random_world_dict
-from host.cloud.roadmap import PlanningParams, build_roadmap
-from host.cloud.wire import WireError, decode_roadmap, encode_roadmap
-from sim_device.world import world_from_dict
+from host.cloud.shared.geometry import ObstacleSet
+from host.cloud.shared.roadmap import PlanningParams, build_roadmap
+from host.cloud.shared.wire import WireError, decode_roadmap, encode_roadmap
+from host.cloud.study.maps import random_world_dict
+from host.world.load import world_from_dict
 
 WORLD = random_world_dict(1)
 

@@ -38,6 +38,15 @@ def test_the_shipped_config_loads():
     ("prediction", "enabled", "yes", "prediction.enabled = 'yes' must be true or false"),
     ("adaptation", "residual_weight_s", -0.1, "adaptation.residual_weight_s = -0.1 is out of range"),
     ("estimation", "bias_noise_m_s3", None, "estimation.bias_noise_m_s3 is missing"),
+    # [avoidance] and [localization]: their ranges live in host/planner/config.py and
+    # host/localization/config.py, and are still checked when the file is loaded.
+    ("avoidance", "safety_distance_m", 5.0, "avoidance.safety_distance_m = 5 is out of range 0.1-3 m"),
+    ("avoidance", "stationary_sweep_steps", 0, "avoidance.stationary_sweep_steps = 0 is out of range 1-12"),
+    ("avoidance", "focus_sonars", 1, "avoidance.focus_sonars = 1 must be true or false"),
+    ("avoidance", "margin_m", None, "avoidance.margin_m is missing"),
+    ("localization", "gate_sigmas", 0.5, "localization.gate_sigmas = 0.5 is out of range 1-10"),
+    ("localization", "range_sigma_m", "far", "localization.range_sigma_m = 'far' must be a finite number"),
+    ("localization", "max_incidence_deg", 90.0, "localization.max_incidence_deg = 90 is out of range 1-89 deg"),
 ])
 def test_bad_values_are_refused_with_one_line(table, key, value, expect):
     data = variant(table, key, value)
@@ -73,3 +82,32 @@ def test_memberships_are_a_partition_of_unity():
     for theta in np.linspace(-1.5, 1.5, 61):
         h = memberships(float(theta), (-0.6, 0.0, 0.6))
         assert abs(sum(h) - 1.0) < 1e-12 and min(h) >= 0.0
+
+
+def test_each_package_owns_its_tables_ranges():
+    """[avoidance] beside the planner, [localization] beside the localizer; the controller's own
+    list holds neither, and the three together are exactly the keys of the shipped file."""
+    from host.control import config as control_config
+    from host.localization import config as localization_config
+    from host.planner import config as planner_config
+
+    assert not any(k.startswith(("avoidance.", "localization.")) for k in (*control_config._RANGES, *control_config._BOOLS))
+    assert all(k.startswith("avoidance.") for k in (*planner_config.RANGES, *planner_config.BOOLS))
+    assert all(k.startswith("localization.") for k in (*localization_config.RANGES, *localization_config.BOOLS))
+    shipped = {f"{table}.{key}" for table, body in BASE.items() for key in body}
+    owned = (set(control_config._RANGES) | control_config._BOOLS | control_config._LISTS | set(planner_config.RANGES)
+             | planner_config.BOOLS | set(localization_config.RANGES) | localization_config.BOOLS)
+    assert owned == shipped
+    assert {k for k in shipped if k.startswith("avoidance.")} == set(planner_config.RANGES) | planner_config.BOOLS
+    assert {k for k in shipped if k.startswith("localization.")} == set(localization_config.RANGES)
+
+
+@pytest.mark.parametrize("module", ["host.control.config", "host.planner.config", "host.localization.config",
+                                    "host.planner.avoidance", "host.localization.sonar_ekf"])
+def test_each_configuration_module_imports_first_without_a_cycle(module):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", f"import {module}"], capture_output=True, text=True,
+                          cwd=DEFAULT_PATH.parents[1])
+    assert done.returncode == 0, done.stderr

@@ -26,6 +26,19 @@ def seen(x_m, y_m, radius_m, from_x_m):
     return o
 
 
+@pytest.mark.parametrize("sonar_m, mode", [(0.5, "detour"), (0.2, "stopped")])
+def test_an_echo_is_taken_at_its_distance_in_metres(sonar_m, mode):
+    # Sensor 0 looks along the motion: 0.5 m ahead of the ring is inside the safety distance (a
+    # detour), 0.2 m inside the stop distance (too close to pass).
+    p = planner()
+    p.update(0.8, (0.7, 0.0, 0.0), 0, sonar_m, True)
+    assert p.latest[0] == sonar_m
+    assert p.hits[-1] == pytest.approx((0.7 + p.mount + sonar_m, 0.0))
+    assert p.mode == mode
+    if mode == "stopped":
+        assert f"obstacle {sonar_m:.2f} m ahead" in p.stopped
+
+
 def test_a_known_obstacle_is_avoided_without_another_echo():
     # Met after a rejoin, it lies between the cones: every reading is empty, yet it is avoided.
     p = planner()

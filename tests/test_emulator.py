@@ -8,7 +8,7 @@ from host.kinematics import Kinematics, Odometry
 from host.link import Link
 from host.robot import load_robot
 from sim_device.emulator import Emulator, EmulatorConfig
-from sim_device.world import WorldError
+from host.world.load import WorldError
 
 sim_device.register()
 ROBOT = load_robot()
@@ -93,9 +93,9 @@ def test_sonars_see_the_first_obstacle_of_the_paper_scenario():
     while link.clock() < 1.0:
         s = link.next_sample(0.1)
         if s.new_sonar:
-            readings[s.sonar.sensor] = s.sonar.distance_cm
+            readings[s.sonar_sensor] = s.sonar_m
     # Obstacle at x = 1.5 m, radius 0.15 m; sensor 1 sits 0.175 m ahead of the centre at x = 0.
-    assert readings[0] == pytest.approx(100 * (1.5 - 0.15 - 0.175), abs=3)
+    assert readings[0] == pytest.approx(1.5 - 0.15 - 0.175, abs=0.03)
     assert readings[3] is None  # nothing behind within 3 m
 
 

@@ -58,7 +58,7 @@ def sonar_at_start(model: str) -> tuple:
         while link.clock() < 0.5:
             s = link.next_sample(0.1)
             if s.new_sonar:
-                readings.append((s.sonar.sensor, s.sonar.distance_cm))
+                readings.append((s.sonar_sensor, s.sonar_m))
         return tuple(readings)
     finally:
         link.close()
@@ -125,20 +125,21 @@ def test_telemetry_periods_of_the_two_models_agree():
 def test_sonars_see_the_first_obstacle_at_the_start(device):
     readings = sonar_at_start(device.name)
     assert [s for s, _ in readings] == [i % 6 for i in range(len(readings))] and len(readings) >= 12
-    ahead = [cm for s, cm in readings if s == 0]
+    ahead = [m for s, m in readings if s == 0]
     # Obstacle at x = 1.5 m, radius 0.15 m; sensor 1 sits 0.175 m ahead of the centre.
-    assert all(cm == pytest.approx(100 * (1.5 - 0.15 - 0.175), abs=3) for cm in ahead)
-    assert all(cm is None for s, cm in readings if s != 0)  # open floor everywhere else
+    assert all(m == pytest.approx(1.5 - 0.15 - 0.175, abs=0.03) for m in ahead)
+    assert all(m is None for s, m in readings if s != 0)  # open floor everywhere else
 
 
 def test_sonar_readings_of_the_two_models_agree_within_1_cm():
+    """The link gives metres of the wire's whole centimetres: within 1 cm is within 0.01 m plus rounding."""
     py, avr = sonar_at_start("python"), sonar_at_start("firmware")
     n = min(len(py), len(avr))
     print(f"python {py[:n]}\nimage  {avr[:n]}")
     assert n >= 12
-    for (s_py, cm_py), (s_avr, cm_avr) in zip(py[:n], avr[:n]):
+    for (s_py, m_py), (s_avr, m_avr) in zip(py[:n], avr[:n]):
         assert s_py == s_avr
-        assert (cm_py is None and cm_avr is None) or abs(cm_py - cm_avr) <= 1
+        assert (m_py is None and m_avr is None) or round(100 * abs(m_py - m_avr)) <= 1
 
 
 def test_safety_stop_after_250_ms_of_silence(device):
@@ -166,7 +167,7 @@ def test_sonars_ping_in_the_order_sent_and_a_bad_order_is_refused(device):
             sample = link.next_sample(0.5)
             assert sample is not None
             if sample.new_sonar:
-                seen.append(sample.sonar.sensor)
+                seen.append(sample.sonar_sensor)
         link.request_stats()
         stats = link.wait_for(dict, 1.0)
     finally:

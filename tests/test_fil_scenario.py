@@ -6,29 +6,20 @@ import pytest
 
 from device_models import FIRMWARE, PYTHON
 from host.control.config import load_controller_config
-from host.control.session import ControlSession
-from host.eval.cases import make_controller
-from host.link import Link
 from host.planner import trajectory as tr
-from host.planner.avoidance import AvoidancePlanner
 from host.robot import load_robot
+from host.run import RunSpec
+from host.run import run as run_control
 
 ROBOT, CFG = load_robot(), load_controller_config()
 
 
 def run(device):
-    link = Link.open(device.url("two_obstacles", seed=3))
-    try:
-        link.connect(timeout_s=2.0)
-        emu = link.port.emulator
-        accel = ROBOT.limits.max_accel_m_s2
-        session = ControlSession(link, ROBOT, make_controller("fapc", ROBOT, CFG), tr.line(4.0, 0.5, accel, step_m=0.1),
-                                 CFG, origin=emu.plant.pose, emulator=emu,
-                                 planner_factory=lambda p: AvoidancePlanner(ROBOT, CFG, p, 0.5, accel))
-        record = session.run()
-        return emu, record, session.planner
-    finally:
-        link.close()
+    accel = ROBOT.limits.max_accel_m_s2
+    outcome = run_control(RunSpec(ROBOT, CFG, device.url("two_obstacles", seed=3), timeout_s=2.0,
+                                  reference=tr.line(4.0, 0.5, accel, step_m=0.1), avoid=True, planner_speed_m_s=0.5,
+                                  planner_accel_m_s2=accel))
+    return outcome.emulator, outcome.record, outcome.planner
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,5 @@
 """Kiwi-drive kinematics against the paper's equations, the servo map and odometry."""
+import dataclasses
 import math
 
 import numpy as np
@@ -218,6 +219,109 @@ def test_speeds_to_targets_to_speeds_within_half_a_step(speeds):
     assert np.max(np.abs(back - np.array(speeds))) <= step / 2 * (1 + 1e-9)
 
 
+# ---- one servo-target formula for `kiwi wheels` and the controllers -------------------------
+
+def _old_controller_targets(commands, robot):
+    """host/control/wheel_model.targets_from_commands as it was before the two formulas became
+    one: the controllers' targets on the project's robot must stay bit-identical to it."""
+    span = min(robot.servo.max_target - robot.servo.neutral, robot.servo.neutral - robot.servo.min_target)
+    out = []
+    for u, d in zip(commands, robot.wheels.direction):
+        u = max(-1.0, min(1.0, u)) * d
+        out.append(int(max(0, min(2 * span, round(robot.servo.neutral + u * span)))))
+    return tuple(out)
+
+
+commands_u = st.floats(-1.5, 1.5, allow_nan=False)
+
+
+@given(st.tuples(commands_u, commands_u, commands_u), st.sampled_from([(1, 1, 1), (1, -1, 1), (-1, -1, 1)]))
+@settings(max_examples=400, deadline=None)
+def test_the_one_formula_gives_the_controllers_targets_of_before_on_the_project_robot(commands, direction):
+    robot = _robot_with(wheels__direction=list(direction))
+    assert Kinematics(robot).targets_from_commands(commands) == _old_controller_targets(commands, robot)
+
+
+@st.composite
+def robot_descriptions(draw):
+    """Random valid descriptions of the servo and motor: neutral anywhere, one span both ways,
+    any dead zone below it, any wiring, any motor."""
+    neutral = draw(st.integers(1, 253))
+    span = draw(st.integers(1, min(neutral, 254 - neutral)))
+    data = ROBOT.to_dict()
+    data["servo"].update(neutral=neutral, min_target=neutral - span, max_target=neutral + span)
+    data["motor"].update(dead_zone_steps=draw(st.integers(0, min(span - 1, 100))),
+                         no_load_rpm=draw(st.floats(10.0, 500.0)), time_constant_s=draw(st.floats(0.01, 1.0)))
+    data["wheels"]["direction"] = [draw(st.sampled_from([1, -1])) for _ in range(3)]
+    return robot_from_dict(data)
+
+
+def _near_half_step(x: float) -> bool:
+    return abs((x % 1.0) - 0.5) < 1e-6
+
+
+@given(robot_descriptions(), st.floats(-1.2, 1.2, allow_nan=False), st.integers(0, 2))
+@settings(max_examples=400, deadline=None)
+def test_kiwi_wheels_and_the_controllers_give_one_target_for_one_wheel_speed(robot, fraction, wheel):
+    """`kiwi wheels` (Kinematics.targets_from_wheel_speeds) and a controller holding that speed
+    through the nominal model (the open-loop baseline: steady command, psi(u), clipped) reach
+    the target through the one formula, Kinematics.targets_from_commands, and agree on it:
+    exactly, but for the open-loop map's rest band (below half a step beyond the dead zone it
+    sends neutral, psi(u) the dead zone's edge: both stand still) and for a float's last bits
+    at a half step."""
+    from host.control.wheel_model import WheelModel, compensate_dead_zone
+
+    kin, nominal = Kinematics(robot), WheelModel.nominal(robot)
+    assert (nominal.span_steps, nominal.neutral) == (kin.span_steps, robot.servo.neutral)
+    assert nominal.dead_zone == robot.motor.dead_zone_steps / kin.span_steps
+    speeds = [0.0, 0.0, 0.0]
+    speeds[wheel] = fraction * robot.max_wheel_speed_m_s
+    wheels_target = kin.targets_from_wheel_speeds(speeds)
+    assert wheels_target == kin.targets_from_commands(kin.commands_from_wheel_speeds(speeds))
+    u = [max(-1.0, min(1.0, compensate_dead_zone(nominal.steady_command(v), nominal.dead_zone))) for v in speeds]
+    controller_target = kin.targets_from_commands(u)
+    zone, span = robot.motor.dead_zone_steps, kin.span_steps
+    steps = abs(speeds[wheel]) / robot.max_wheel_speed_m_s * (span - zone)
+    if steps < 0.5:
+        for t in (wheels_target, controller_target):
+            assert kin.wheel_speeds_from_targets(t)[wheel] == 0.0
+    elif not _near_half_step(zone + steps):
+        assert wheels_target == controller_target, (steps, zone, span)
+
+
+@given(robot_descriptions(), st.tuples(commands_u, commands_u, commands_u))
+@settings(max_examples=300, deadline=None)
+def test_the_one_formula_stays_in_the_servo_range_and_is_symmetric(robot, commands):
+    kin, servo = Kinematics(robot), robot.servo
+    targets = kin.targets_from_commands(commands)
+    assert all(servo.min_target <= t <= servo.max_target for t in targets)
+    assert kin.targets_from_commands([1.0] * 3) == tuple(
+        servo.max_target if d > 0 else servo.min_target for d in robot.wheels.direction)
+    mirrored = kin.targets_from_commands([-u for u in commands])
+    for t, m, u in zip(targets, mirrored, commands):
+        if not _near_half_step(min(1.0, abs(u)) * kin.span_steps):
+            assert t - servo.neutral == servo.neutral - m
+
+
+@given(st.floats(-1.0, 1.0, allow_nan=False), st.sampled_from([0, 6, 2.5, 40]))
+@settings(max_examples=300, deadline=None)
+def test_kiwi_wheels_targets_are_those_of_before_but_at_an_exact_half_step(fraction, zone):
+    """The old open-loop map rounded offset = floor(zone + steps + 0.5); the one formula rounds
+    neutral + u * span half to even, as the controllers always did: the same target except at an
+    exact half step."""
+    speed = fraction * VMAX_M_S
+    steps = abs(speed) / VMAX_M_S * (127 - zone)
+    old = NEUTRAL if steps < 0.5 else NEUTRAL + int(math.copysign(math.floor(zone + steps + 0.5), speed))
+    if not _near_half_step(zone + steps):
+        assert KIN.targets_from_wheel_speeds([speed, 0.0, 0.0], dead_zone_steps=zone)[0] == max(0, min(254, old))
+
+
+def test_a_servo_with_two_spans_is_refused_by_the_kinematics_too():
+    servo = dataclasses.replace(ROBOT.servo, max_target=250)
+    with pytest.raises(ValueError, match="same both ways"):
+        Kinematics(dataclasses.replace(ROBOT, servo=servo))
+
+
 # ---- odometry --------------------------------------------------------------------------------
 
 def test_count_delta_unwraps_16_bits():
@@ -338,3 +442,13 @@ def test_odometry_refuses_time_going_backwards_and_bad_counts():
         odometry.update([1, 1, 1], 1.0)
     with pytest.raises(ValueError):
         odometry.update([1, 1], 2.0)
+
+
+@given(st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3))
+def test_a_target_read_back_is_its_command_to_the_step(commands):
+    """commands_from_targets (the cloud's record of what was sent) inverts the one formula."""
+    kin = Kinematics(load_robot())
+    back = kin.commands_from_targets(kin.targets_from_commands(commands))
+    span = kin.span_steps
+    assert all(abs(b - u) <= 0.5 / span + 1e-12 for b, u in zip(back, commands))
+    assert kin.targets_from_commands(back) == kin.targets_from_commands(commands)

@@ -14,7 +14,7 @@ from host.localization.sonar_ekf import SonarLocalizer
 from host.localization.wall_map import WallMap
 from host.robot import load_robot
 from sim_device.sonar_model import SonarArray
-from sim_device.world import load_world, scenario_path, world_from_dict
+from host.world.load import load_world, scenario_path, world_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT_TOML = tomllib.loads((ROOT / "config" / "robot.toml").read_text())
@@ -218,26 +218,17 @@ def test_the_real_firmware_feeds_the_localizer_as_the_model_does(device, robot, 
     """The line under the 3 % slip and a weak motor, in the lab, against the Python device model
     and against the AVR image under simavr: the sonar schedule, the echo's cm and its counter as
     the firmware makes them bring the robot to the true end, where odometry alone misses it."""
-    from host.control.session import ControlSession
-    from host.eval.cases import SCENARIOS, make_controller
+    from host.eval.cases import SCENARIOS
     from host.eval.metrics import summarize
-    from host.eval.runner import world_map
-    from host.link import Link
+    from host.run import RunSpec, run
 
     ends = {}
-    for wall_map in (world_map("lab"), None):
-        link = Link.open(device.url("lab", seed=1, slip_fraction=0.03, gain=0.6))
-        try:
-            link.connect(timeout_s=2.0)
-            emu = link.port.emulator
-            reference = SCENARIOS["line"]()
-            session = ControlSession(link, robot, make_controller("fapc", robot, cfg), reference, cfg,
-                                     origin=emu.plant.pose, emulator=emu, wall_map=wall_map)
-            record = session.run()
-        finally:
-            link.close()
-        ends[wall_map is not None] = summarize(record, reference.duration_s)["final_error_cm"]
-        if wall_map is not None:
+    for room in (load_world(scenario_path("lab")), None):
+        outcome = run(RunSpec(robot, cfg, device.url("lab", seed=1, slip_fraction=0.03, gain=0.6),
+                              reference=SCENARIOS["line"](), timeout_s=2.0, room=room))
+        record = outcome.record
+        ends[room is not None] = summarize(record, outcome.reference.duration_s)["final_error_cm"]
+        if room is not None:
             assert record.localizer.used > 150
             assert record.localizer.creep == pytest.approx(0.03, abs=0.01)
     assert ends[True] < 1.5 and ends[False] > 4.0

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from sim_device.physics import MotorParams, Plant, PlantParams
-from sim_device.world import load_world, scenario_path
+from host.world.load import load_world, scenario_path
 
 ROOT = scenario_path("empty").parent.parent
 ROBOT = tomllib.loads((ROOT / "config" / "robot.toml").read_text())

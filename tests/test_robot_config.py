@@ -110,6 +110,10 @@ BAD_EDITS = [
     ("dead_zone_steps = 6", "dead_zone_steps = 6.0", "motor.dead_zone_steps", "must be an integer"),
     ("min_target = 0 ", "min_target = 200 ", "servo.neutral", "strictly between"),
     ("max_target = 254", "max_target = 255", "servo.max_target", "out of range 0-254"),
+    # One span both ways: the controllers' wheel model (and the emulator's motor) has one.
+    ("max_target = 254", "max_target = 250", "servo.neutral",
+     "must lie midway between servo.min_target = 0 and servo.max_target = 250"),
+    ("min_target = 0 ", "min_target = 10 ", "servo.neutral", "(one span for both directions; here 117 steps below and 127 above)"),
     ("telemetry_period_s = 0.015", "telemetry_period_s = 0.5", "link.telemetry_period_s", "out of range 0.001-0.1 s"),
     ("command_timeout_s = 0.25", "command_timeout_s = 0.012", "link.command_timeout_s",
      "must exceed link.telemetry_period_s"),
@@ -179,3 +183,10 @@ def test_a_path_below_the_working_directory_is_shown_relative(monkeypatch, tmp_p
     with pytest.raises(RobotConfigError) as caught:
         load_robot(tmp_path / "config" / "robot.toml")
     assert str(caught.value) == "config/robot.toml: wheels.radius_m = -1.0 is out of range 0.01-0.5 m"
+
+
+def test_a_servo_range_off_0_254_with_one_span_both_ways_loads():
+    data = load_robot().to_dict()
+    data["servo"].update(neutral=100, min_target=40, max_target=160)
+    servo = robot_from_dict(data).servo
+    assert (servo.cw_span_steps, servo.ccw_span_steps) == (60, 60)

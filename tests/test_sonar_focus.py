@@ -37,8 +37,8 @@ def test_on_the_paper_track_the_forward_sensor_gets_half_the_pings_and_the_ring_
     emu, record, planner = run_world("two_obstacles")
     first_detour = next(e.t_s for e in planner.events if e.kind == "detour")
     # From when the orders have arrived (the first 0.3 s pings in the boot order) to the first detour.
-    driving = Counter(r["sonar"][0] for r in record.rows
-                      if r["sonar"] is not None and 0.3 < r["ref_t_s"] < first_detour)
+    driving = Counter(r["sonar_sensor"] for r in record.rows
+                      if r["sonar_sensor"] is not None and 0.3 < r["ref_t_s"] < first_detour)
     total = sum(driving.values())
     assert total >= 15  # one reading every 30 ms
     assert abs(driving[0] / total - 0.5) <= 0.1, driving

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sim_device.sonar_model import NO_ECHO_WIDTH_US, SonarArray, echo_width_us
-from sim_device.world import load_world, scenario_path, world_from_dict
+from host.world.load import load_world, scenario_path, world_from_dict
 
 ROOT = scenario_path("empty").parent.parent
 MOUNT_M = 0.175

@@ -8,17 +8,15 @@ import pytest
 
 import sim_device
 from host.control.config import load_controller_config
-from host.control.session import ControlSession
 from host.control.start_offset import StartOffset, commanded_zero, fitted_zero
 
 ONSETS = np.arange(0.0, 0.305, 0.01)
 DELAYS = np.arange(0.0, 0.5025, 0.005)
 TIME_CONSTANT_S = 0.08
-from host.eval.cases import make_controller
 from host.kinematics import Odometry
-from host.link import Link
 from host.planner import trajectory as tr
 from host.robot import load_robot
+from host.run import RunSpec, run
 
 sim_device.register()
 ROBOT, CFG = load_robot(), load_controller_config()
@@ -154,12 +152,8 @@ def test_with_the_fitted_zero_the_heading_is_nearer_the_truth(controller):
         cfg = type(CFG)({**CFG.values, "estimation.start_offset_window_s": window_s}, "test")
         errors = []
         for seed in (1, 2, 3, 4, 5, 6):
-            link = Link.open("emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": 0.5}))
-            link.connect()
-            emu = link.port.emulator
-            record = ControlSession(link, ROBOT, make_controller(controller, ROBOT, cfg), tr.line(1.5, 0.3, 0.5),
-                                    cfg, origin=emu.plant.pose, emulator=emu).run()
-            link.close()
+            record = run(RunSpec(ROBOT, cfg, "emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": 0.5}),
+                                 reference=tr.line(1.5, 0.3, 0.5), controller=controller)).record
             rows = [r for r in record.rows if r["t_s"] > 1.0]
             errors.append(sum(r["heading_rad"] - r["true_heading_rad"] for r in rows) / len(rows))
         return math.sqrt(sum(e * e for e in errors) / len(errors))
@@ -181,14 +175,10 @@ def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count(noise):
     # phase - 1/2, which the emulator knows.
     found_errors, first_errors = [], []
     for seed in (1, 2, 3, 4):
-        link = Link.open("emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": noise}))
-        link.connect()
-        emu = link.port.emulator
-        ideal = [p - 0.5 for p in emu._encoder_phase]  # noqa: SLF001 - the truth, for the comparison only
-        session = ControlSession(link, ROBOT, make_controller("fapc", ROBOT, CFG), tr.line(1.0, 0.3, 0.5), CFG,
-                                 origin=emu.plant.pose, emulator=emu)
-        record = session.run()
-        link.close()
+        outcome = run(RunSpec(ROBOT, CFG, "emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": noise}),
+                              reference=tr.line(1.0, 0.3, 0.5)))
+        record = outcome.record
+        ideal = [p - 0.5 for p in outcome.emulator._encoder_phase]  # noqa: SLF001 - the truth, for the comparison only
         found_errors += [z - i for z, i in zip(record.encoder_zero_counts, ideal)]
         first_errors += [f - i for f, i in zip(record.encoder_first_counts, ideal)]
     found_rms = math.sqrt(sum(e * e for e in found_errors) / len(found_errors))
@@ -205,9 +195,9 @@ def test_on_the_paper_run_the_commanded_motion_beats_the_polynomial():
 
     commanded, polynomial = [], []
     for seed in range(1, 9):
-        run = avoidance_run("two_obstacles", seed, False, ROBOT, CFG)
-        record, offset = run["record"], run["record"].start_offset
-        ideal = [z - f for z, f in zip(run["encoder_zero_truth"], record.encoder_first_counts)]
+        result = avoidance_run("two_obstacles", seed, False, ROBOT, CFG)
+        record, offset = result["record"], result["record"].start_offset
+        ideal = [z - f for z, f in zip(result["encoder_zero_truth"], record.encoder_first_counts)]
         assert offset.shift_counts == offset.fit(use_commands=True)
         commanded += [z - i for z, i in zip(offset.fit(use_commands=True), ideal)]
         polynomial += [z - i for z, i in zip(offset.fit(use_commands=False), ideal)]

@@ -81,3 +81,53 @@ def test_wheels_parser():
     args = parser.parse_args(["wheels", "--vx", "0.3", "--wz", "-1", "--heading", "90", "--json"])
     assert (args.vx, args.vy, args.wz, args.heading, args.json, args.robot) == (0.3, 0.0, -1.0, 90.0, True, None)
     assert args.func is wheels_command.run
+
+
+# ---- one servo-target formula: `kiwi wheels` and every controller call the same function ---------
+
+def _spy_on_the_one_formula(monkeypatch):
+    from host.kinematics import Kinematics
+
+    real, calls = Kinematics.targets_from_commands, []
+
+    def spy(self, commands):
+        calls.append(real(self, commands))
+        return calls[-1]
+
+    monkeypatch.setattr(Kinematics, "targets_from_commands", spy)
+    return calls
+
+
+def test_kiwi_wheels_sends_its_targets_through_the_one_formula(monkeypatch):
+    calls = _spy_on_the_one_formula(monkeypatch)
+    for twist in [(0.3, 0.0, 0.0), (0.0, -0.2, 0.5), (1.0, 0.5, 1.0), (0.0, 0.0, 0.0)]:
+        report = wheels_command.wheel_report(ROBOT, *twist)
+        assert calls and tuple(w["target"] for w in report["wheels"]) == calls[-1]
+        calls.clear()
+
+
+@pytest.mark.parametrize("name", ["open", "pid", "pdc", "fapc"])
+def test_every_controller_sends_its_targets_through_the_one_formula(monkeypatch, name):
+    from host.control import wheel_model
+    from host.control.base import Measurement, RefPoint
+    from host.control.config import load_controller_config
+    from host.control.fapc import Fapc
+    from host.control.open_loop import OpenLoopController
+    from host.control.pdc import PdcController
+    from host.control.pid import PidController
+
+    assert not hasattr(wheel_model, "targets_from_commands")  # no second formula beside the model
+    cfg = load_controller_config()
+    controller = {"open": lambda: OpenLoopController(ROBOT), "pid": lambda: PidController(ROBOT, cfg),
+                  "pdc": lambda: PdcController(ROBOT, cfg), "fapc": lambda: Fapc(ROBOT, cfg)}[name]()
+    calls = _spy_on_the_one_formula(monkeypatch)
+
+    def reference(t):
+        return RefPoint(0.25 * t, 0.1 * t, 0.3 * t, 0.25, 0.1, 0.3)
+
+    controller.reset(Measurement(0.0, 0.015, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.03))
+    for k in range(1, 6):
+        travel = tuple(0.003 * k * s for s in (1.0, -0.5, 0.7))
+        command = controller.step(Measurement(0.015 * k, 0.015, travel, (0.0, 0.0, 0.0), 0.03), reference)
+        assert len(calls) == k and command.targets == calls[-1]
+    assert any(t != NEUTRAL for t in command.targets)

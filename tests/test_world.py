@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from sim_device.world import (SCENARIO_DIR, WorldError, load_world, scenario_names, scenario_path,
+from host.world.load import (SCENARIO_DIR, WorldError, load_world, scenario_names, scenario_path,
                               world_from_dict)
 
 

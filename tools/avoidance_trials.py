@@ -20,8 +20,8 @@ import sim_device  # noqa: E402
 from host.control.config import load_controller_config  # noqa: E402
 from host.eval.avoidance_runs import avoidance_run, random_world  # noqa: E402
 from host.eval.cases import DISTURBANCES  # noqa: E402
-from host.eval.runner import world_map  # noqa: E402
 from host.robot import load_robot  # noqa: E402
+from host.world.load import load_world  # noqa: E402
 
 
 def main(argv=None):
@@ -41,9 +41,8 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.first, args.first + args.trials):
             world = random_world(pathlib.Path(tmp), seed, args.room)
-            wall_map = world_map(str(world), walls_only=True) if args.room else None
-            r = avoidance_run(world, seed, args.disturbed, robot, cfg, wall_map=wall_map,
-                              disturbance=args.disturbance)
+            room = load_world(world) if args.room else None
+            r = avoidance_run(world, seed, args.disturbed, robot, cfg, room=room, disturbance=args.disturbance)
             ok = r["collisions"] == 0 and (r["arrived"] or r["stopped"])
             bad += not ok
             arrived += r["arrived"]

@@ -13,14 +13,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from host.cloud.client import CloudClient  # noqa: E402
-from host.cloud.devserver import ServiceProcess  # noqa: E402
-from host.cloud.geometry import ObstacleSet  # noqa: E402
-from host.cloud.maps import free_queries, random_world, random_world_dict  # noqa: E402
-from host.cloud.optimum import VisibilityGraph  # noqa: E402
-from host.cloud.planner import RoadmapPlanner  # noqa: E402
-from host.cloud.roadmap import PlanningParams, build_roadmap  # noqa: E402
-from host.cloud.wire import decode_roadmap, encode_roadmap  # noqa: E402
+from host.cloud.robot.client import CloudClient  # noqa: E402
+from host.cloud.robot.planner import RoadmapPlanner  # noqa: E402
+from host.cloud.service.devserver import ServiceProcess  # noqa: E402
+from host.cloud.shared.geometry import ObstacleSet  # noqa: E402
+from host.cloud.shared.roadmap import PlanningParams, build_roadmap  # noqa: E402
+from host.cloud.shared.wire import decode_roadmap, encode_roadmap  # noqa: E402
+from host.cloud.study.maps import free_queries, random_world, random_world_dict  # noqa: E402
+from host.cloud.study.optimum import VisibilityGraph  # noqa: E402
 
 MAP_SEEDS = (1, 2, 3, 4, 5)
 QUERIES_PER_MAP = 100

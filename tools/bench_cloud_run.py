@@ -18,11 +18,11 @@ import httpx
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from host.cloud.devserver import ServiceProcess, free_port  # noqa: E402
-from host.cloud.gains_math import config_to_dict  # noqa: E402
+from host.cloud.service.devserver import ServiceProcess, free_port  # noqa: E402
+from host.cloud.shared.control_wire import config_to_dict  # noqa: E402
 from host.control.config import load_controller_config  # noqa: E402
 from host.robot import load_robot  # noqa: E402
-from sim_device.world import load_world, scenario_path  # noqa: E402
+from host.world.load import load_world, scenario_path  # noqa: E402
 
 KIWI = [sys.executable, "-m", "host.cli"]
 

@@ -13,7 +13,7 @@ sys.path.insert(0, str(ROOT))
 
 from sim_device.physics import MotorParams, Plant, PlantParams  # noqa: E402
 from sim_device.sonar_model import SonarArray  # noqa: E402
-from sim_device.world import load_world, scenario_path, world_from_dict  # noqa: E402
+from host.world.load import load_world, scenario_path, world_from_dict  # noqa: E402
 
 
 def _best_of(fn, calls: int, repeats: int = 5) -> float:

@@ -21,7 +21,7 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 import sim_device  # noqa: E402
 from host.control.config import load_controller_config  # noqa: E402
 from host.eval.avoidance_runs import avoidance_run  # noqa: E402
-from host.eval.runner import world_map  # noqa: E402
+from host.world.load import load_world, scenario_path  # noqa: E402
 from host.planner.avoidance import AvoidancePlanner  # noqa: E402
 from host.robot import load_robot  # noqa: E402
 
@@ -68,7 +68,7 @@ class TimedPlanner(AvoidancePlanner):
 def run_case(world: str, disturbance: str, seed: int, robot, cfg) -> tuple[list, list]:
     """One run of the paper's experiment: the timed planner's cycles and the queries after each."""
     planner = avoidance_run(world, seed, disturbance != "none", robot, cfg, disturbance=disturbance,
-                            wall_map=world_map(world, walls_only=True), planner_class=TimedPlanner)["planner"]
+                            room=load_world(scenario_path(world)), planner_class=TimedPlanner)["planner"]
     # The queries recorded at update k + 1 were asked in cycle k, after its update.
     return planner.cycles, planner.query_cycles[1:] + [planner.queries_ns / 1e3]
 

@@ -1,1 +1,1 @@
-"""The robot/cloud split: roadmaps precomputed by a service, path queries answered on the robot (docs/cloud.md)."""
+"""The robot/cloud split (docs/cloud.md): robot/ and service/, shared/ the contract they both import, study/."""

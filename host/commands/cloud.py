@@ -41,7 +41,7 @@ def add_parser(subparsers):
 
 
 def _preload(specs: list[str]) -> tuple[tuple[str, dict], ...]:
-    from sim_device.world import scenario_path
+    from host.world.load import scenario_path
 
     maps = []
     for spec in specs:

@@ -22,21 +22,12 @@ def add_port_options(parser) -> None:
 
 def load_world_option(option: str, name: str):
     """The world of a --world/--room option (a scenario name or a file), or one clear line."""
-    from sim_device.world import WorldError, load_world, scenario_path
+    from host.world.load import WorldError, load_world, scenario_path
 
     try:
         return load_world(scenario_path(name))
     except (WorldError, OSError) as exc:
         raise CliError(f"{option} {name}: {exc}") from None
-
-
-def origin_pose(emulator, room) -> tuple[float, float, float]:
-    """Where the run starts: the emulated robot's pose, else the room's start, else the origin."""
-    if emulator is not None:
-        return emulator.plant.pose
-    if room is not None:
-        return (room.start.x_m, room.start.y_m, room.start.heading_rad)
-    return (0.0, 0.0, 0.0)
 
 
 def finite(option: str, value: float, low: float, high: float, unit: str = "") -> float:
@@ -45,22 +36,20 @@ def finite(option: str, value: float, low: float, high: float, unit: str = "") -
     return value
 
 
+def check_link_options(args, robot) -> None:
+    """--baud and --timeout, named in one line if out of range."""
+    from host.run.spec import BAUD_RANGE, TIMEOUT_RANGE_S
+
+    finite("--baud", args.baud if args.baud is not None else robot.link.baud, *BAUD_RANGE)
+    finite("--timeout", args.timeout, *TIMEOUT_RANGE_S, "s")
+
+
 def open_link(args, robot):
     """Opens and identifies the robot at --port (emu:// URLs are registered first)."""
-    import sim_device
-    from host.link import Link
+    from host.run.assemble import open_link as open_robot_link
 
-    sim_device.register()
-    baud = args.baud if args.baud is not None else robot.link.baud
-    finite("--baud", baud, 300, 2_000_000)
-    finite("--timeout", args.timeout, 0.05, 60, "s")
-    link = Link.open(args.port, baud)
-    try:
-        link.connect(timeout_s=args.timeout)
-    except BaseException:
-        link.close()
-        raise
-    return link
+    check_link_options(args, robot)
+    return open_robot_link(args.port, robot, args.baud, args.timeout)
 
 
 class Progress:
@@ -74,7 +63,9 @@ class Progress:
         self.enabled = enabled and sys.stderr.isatty()
         self._last = 0.0
 
-    def update(self, done_s: float, text: str = "") -> None:
+    def update(self, done_s: float, text: str = "", total_s: float | None = None) -> None:
+        if total_s is not None:
+            self.total_s = total_s
         now = self._time()
         if not self.enabled or now - self._last < 0.5:
             return

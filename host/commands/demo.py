@@ -37,49 +37,40 @@ def add_parser(subparsers):
 
 
 def run(args) -> int:
-    import sim_device
     from host.control.config import load_controller_config
-    from host.control.session import ControlSession
-    from host.eval.cases import DISTURBANCES, make_controller
-    from host.eval.runner import world_map
-    from host.link import Link
+    from host.eval.cases import DISTURBANCES
     from host.planner import trajectory as tr
-    from host.planner.avoidance import AvoidancePlanner
     from host.robot import load_robot
+    from host.run import RunSpec
+    from host.run import run as run_control
+    from host.world.load import load_world, scenario_path
 
     if args.disturbed and args.disturbance not in (None, "combined-40%"):
         raise CliError(f"--disturbed is --disturbance combined-40%; it cannot be combined with --disturbance "
                        f"{args.disturbance}")
     args.disturbance = "combined-40%" if args.disturbed else args.disturbance or "none"
-    sim_device.register()
     robot, cfg = load_robot(), load_controller_config()
     options = {"seed": args.seed, **DISTURBANCES[args.disturbance].options}
-    world = "two_obstacles_lab" if args.room else "two_obstacles"
-    link = Link.open(f"emu://{world}?" + urllib.parse.urlencode(options))
-    link.connect()
-    emulator = link.port.emulator
-    track = emulator.world.track
+    world_name = "two_obstacles_lab" if args.room else "two_obstacles"
+    world = load_world(scenario_path(world_name))
+    track = world.track
     if track is None:
-        raise CliError("the two_obstacles scenario has no [track]")
-    length = math.dist(track.from_m, track.to_m)
+        raise CliError(f"the {world_name} scenario has no [track]")
     accel = robot.limits.max_accel_m_s2
-    reference = tr.line(length, CRUISE_M_S, accel, step_m=0.1)
-    session = ControlSession(link, robot, make_controller(args.controller, robot, cfg), reference, cfg,
-                             origin=emulator.plant.pose, emulator=emulator, settle_s=1.0,
-                             wall_map=world_map(world, walls_only=True) if args.room else None,
-                             planner_factory=lambda path: AvoidancePlanner(robot, cfg, path, CRUISE_M_S, accel))
-    try:
-        record = session.run()
-    finally:
-        link.close()
-    result = dict(disturbance=args.disturbance, **_result(record, session.planner, emulator, robot, track))
+    reference = tr.line(math.dist(track.from_m, track.to_m), CRUISE_M_S, accel, step_m=0.1)
+    outcome = run_control(RunSpec(robot, cfg, f"emu://{world_name}?" + urllib.parse.urlencode(options),
+                                  reference=reference, controller=args.controller, avoid=True,
+                                  planner_speed_m_s=CRUISE_M_S, planner_accel_m_s2=accel,
+                                  room=world if args.room else None, room_walls_only=True))
+    record, planner, emulator = outcome.record, outcome.planner, outcome.emulator
+    result = dict(disturbance=args.disturbance, **_result(record, planner, emulator, robot, track))
     if record.localizer is not None:
         result["localization"] = record.localizer.summary()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "demo.json").write_text(json.dumps(dict(result=result, rows=record.rows,
-                                                   events=[e.__dict__ for e in session.planner.events]), default=str))
-    _plot(out / "demo.png", record, session.planner, emulator, robot, f"{args.controller.upper()}, {_label(args)}")
+                                                   events=[e.__dict__ for e in planner.events]), default=str))
+    _plot(out / "demo.png", record, planner, emulator, robot, f"{args.controller.upper()}, {_label(args)}")
     _print(result, args)
     print(f"wrote {out / 'demo.png'} and {out / 'demo.json'}")
     return 0

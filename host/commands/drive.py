@@ -133,7 +133,7 @@ def _drive(link, kin, robot, legs, log, start, emulator) -> dict:
         row = dict(t_s=elapsed, leg=leg_index + 1, target1=targets[0], target2=targets[1], target3=targets[2],
                    odom_x_m=pose.x_m, odom_y_m=pose.y_m, odom_heading_rad=pose.heading_rad,
                    cmd_x_m=cmd[0], cmd_y_m=cmd[1], cmd_heading_rad=cmd[2],
-                   sonar_sensor=sample.sonar.sensor, sonar_cm=sample.sonar.distance_cm)
+                   sonar_sensor=sample.sonar_sensor, sonar_m=sample.sonar_m)
         paths["commanded"].append((cmd[0], cmd[1]))
         paths["odometry"].append((pose.x_m, pose.y_m))
         if emulator:

@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import json
+import os
 
 from host.commands import CliError
-from host.commands.common import Progress, add_port_options, finite, load_world_option, open_link, origin_pose
+from host.commands.common import Progress, add_port_options, check_link_options, finite, load_world_option
+from host.run.spec import CLOUD_WAIT_RANGE_S, MIN_SPEED_M_S, within
 
 
 def add_parser(subparsers):
@@ -50,73 +52,66 @@ def add_parser(subparsers):
     return parser
 
 
-def load_reference(name: str, speed_m_s: float, robot):
-    from host.planner import trajectory as tr
-    from host.planner.drawn import load_drawn
-
-    accel = robot.limits.max_accel_m_s2 / 2
-    builtins = {"line": lambda: tr.line(2.0, speed_m_s, accel), "ellipse": lambda: tr.ellipse(1.0, 0.6, speed_m_s, accel,
-                center=(-1.0, 0.0)), "figure8": lambda: tr.figure_eight(1.0, speed_m_s, accel)}
-    if name in builtins:
-        return builtins[name]()
-    return load_drawn(name, robot, speed_m_s)
-
-
 def run(args) -> int:
     from host.control.config import load_controller_config
-    from host.control.session import ControlSession
-    from host.eval.cases import make_controller
     from host.eval.metrics import summarize
-    from host.localization.wall_map import WallMap
-    from host.planner.trajectory import TrajectoryError
     from host.robot import load_robot
+    from host.run import CloudOptions, RunError, RunSpec
+    from host.run import run as run_control
     from host.runlog import RunLog
 
     robot = load_robot(args.robot)
     cfg = load_controller_config(args.controller_config)
     speed = 0.3 if args.speed is None else args.speed
-    if not 0.01 <= speed <= robot.limits.max_speed_m_s:
-        raise CliError(f"--speed {speed:g} m/s must be within 0.01-{robot.limits.max_speed_m_s:g} m/s (limits.max_speed_m_s)")
+    if not within(speed, (MIN_SPEED_M_S, robot.limits.max_speed_m_s)):
+        raise CliError(f"--speed {speed:g} m/s must be within {MIN_SPEED_M_S:g}-{robot.limits.max_speed_m_s:g} m/s "
+                       "(limits.max_speed_m_s)")
     if args.plot and not args.plot.lower().endswith(".png"):
         raise CliError(f"--plot {args.plot} must end in .png")
+    cloud = None
     if args.cloud:
-        args.room_world = _room(args.room)
-        return _run_cloud(args, robot, cfg, speed)
-    try:
-        reference = load_reference(args.trajectory or "line", speed, robot)
-    except TrajectoryError as exc:
-        raise CliError(str(exc)) from None
+        finite("--cloud-wait-s", args.cloud_wait_s, *CLOUD_WAIT_RANGE_S, "s")
+        if args.adapt == "cloud" and args.controller != "fapc":
+            raise CliError("--adapt cloud needs --controller fapc (the cloud estimates the FAPC's rule models)")
+        token = args.cloud_token if args.cloud_token is not None else os.environ.get("KIWI_CLOUD_TOKEN") or None
+        cloud = CloudOptions(args.cloud, map=args.map, adapt=args.adapt, route=args.route, token=token,
+                             wait_s=args.cloud_wait_s, pace=not args.no_pace,
+                             route_to=args.trajectory if args.route == "roadmap" else None)
+    room = _room(args.room)
+    check_link_options(args, robot)
     try:
         log = RunLog(args.log)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    room = _room(args.room)
-    controller = make_controller(args.controller, robot, cfg)
-    link = open_link(args, robot)
-    emulator = getattr(link.port, "emulator", None)
-    origin = origin_pose(emulator, room)
-    progress = Progress(reference.duration_s + 1.0, f"run {args.controller}")
-    session = ControlSession(link, robot, controller, reference, cfg, origin, emulator=emulator,
-                             on_sample=lambda row, cmd, m: log.write(_flat(row)),
-                             on_progress=lambda t, end: progress.update(t),
-                             wall_map=WallMap.from_world(room) if room is not None else None)
+    progress = Progress(0.0, f"run {args.controller}" + (" (cloud)" if cloud else ""))
+    spec = RunSpec(robot, cfg, args.port, reference=args.trajectory or "line", speed_m_s=speed,
+                   controller=args.controller, baud=args.baud, timeout_s=args.timeout, room=room, cloud=cloud,
+                   log=log, on_progress=lambda t, end: progress.update(t, total_s=end))
     try:
-        record = session.run()
+        outcome = run_control(spec)
+    except RunError as exc:
+        raise CliError(str(exc)) from None
     finally:
         progress.close()
         log.close()
-        link.close()
+    record, reference, emulator = outcome.record, outcome.reference, outcome.emulator
     result = summarize(record, reference.duration_s)
-    result.update(controller=args.controller, trajectory=reference.name, link=link.summary(),
+    result.update(controller=args.controller, trajectory=reference.name, link=outcome.link_summary,
                   collisions=emulator.collisions if emulator else None,
                   source="ground truth" if emulator else ("localized" if room is not None else "odometry"))
-    _localization(result, record, room)
-    return _report(args, result, record, reference, emulator, robot)
-
-
-def _localization(result: dict, record, room) -> None:
+    if cloud is not None:
+        result.update(cloud=outcome.cloud, source="ground truth" if emulator else "odometry",
+                      min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator else None)
     if record.localizer is not None:
         result["localization"] = dict(room=room.source, **record.localizer.summary())
+    code = _report(args, result, record, reference, emulator, robot)
+    if cloud is not None and not args.json:
+        loop = outcome.cloud["loop"]
+        print(f"  cloud: {outcome.cloud.get('route_source', 'trajectory')}; controller step "
+              f"{loop['controller_step_us']['p99']} us p99; loop period {loop['period_ms']['median']} / "
+              f"{loop['period_ms']['p99']} / {loop['period_ms']['max']} ms (median / p99 / max), "
+              f"{loop['skipped_samples']} samples skipped; stopped: {record.stopped_by}")
+    return code
 
 
 def _room(name):
@@ -127,37 +122,6 @@ def _room(name):
     if not room.segments and not room.circles:
         raise CliError(f"--room {name}: {room.source} has no walls or fixtures to range against")
     return room
-
-
-def _run_cloud(args, robot, cfg, speed) -> int:
-    from host.cloud.robot_run import run_cloud
-    from host.eval.metrics import summarize
-    from host.planner.trajectory import TrajectoryError
-    from host.runlog import RunLog
-
-    finite("--cloud-wait-s", args.cloud_wait_s, 0, 600, "s")
-    try:
-        log = RunLog(args.log)
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
-    try:
-        record, reference, cloud, emulator, link_summary = run_cloud(args, robot, cfg, speed, log)
-    except TrajectoryError as exc:
-        raise CliError(str(exc)) from None
-    finally:
-        log.close()
-    result = summarize(record, reference.duration_s)
-    result.update(controller=args.controller, trajectory=reference.name, link=link_summary, cloud=cloud,
-                  collisions=emulator.collisions if emulator else None, source="ground truth" if emulator else "odometry",
-                  min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator else None)
-    _localization(result, record, args.room_world)
-    code = _report(args, result, record, reference, emulator, robot)
-    if not args.json:
-        loop = cloud["loop"]
-        print(f"  cloud: {cloud.get('route_source', 'trajectory')}; controller step {loop['controller_step_us']['p99']} us "
-              f"p99; loop period {loop['period_ms']['median']} / {loop['period_ms']['p99']} / {loop['period_ms']['max']} ms "
-              f"(median / p99 / max), {loop['skipped_samples']} samples skipped; stopped: {record.stopped_by}")
-    return code
 
 
 def _report(args, result, record, reference, emulator, robot) -> int:
@@ -174,15 +138,6 @@ def _report(args, result, record, reference, emulator, robot) -> int:
         if "localization" in result:
             print("  localization: " + ", ".join(f"{k} {v}" for k, v in result["localization"].items()))
     return 0
-
-
-def _flat(row: dict) -> dict:
-    out = dict(row)
-    t = out.pop("targets")
-    out.update(target1=t[0], target2=t[1], target3=t[2])
-    sonar = out.pop("sonar")
-    out.update(sonar_sensor=sonar[0] if sonar else None, sonar_cm=sonar[1] if sonar else None)
-    return out
 
 
 def _plot(path, record, emulator, robot):

@@ -6,6 +6,9 @@ import pathlib
 import tomllib
 from dataclasses import dataclass
 
+from host.localization import config as localization_config
+from host.planner import config as planner_config
+
 DEFAULT_PATH = pathlib.Path(__file__).resolve().parents[2] / "config" / "controller.toml"
 
 
@@ -13,7 +16,8 @@ class ControllerConfigError(ValueError):
     """One line naming the file, the key and what is wrong."""
 
 
-# key -> (low, high, unit); inclusive ranges.
+# key -> (low, high, unit); inclusive ranges. The controller's own tables; [localization] is
+# host/localization/config.py's, [avoidance] host/planner/config.py's.
 _RANGES = {
     "outer.kp_xy": (0.0, 20.0, "1/s"), "outer.ki_xy": (0.0, 20.0, "1/s^2"),
     "outer.kp_heading": (0.0, 20.0, "1/s"), "outer.ki_heading": (0.0, 20.0, "1/s^2"),
@@ -40,24 +44,27 @@ _RANGES = {
     "pdc.decay_rate": (0.0, 100.0, "1/s"),
     "estimation.learn_noise_s": (0.0, 60.0, "s"), "estimation.start_offset_window_s": (0.0, 5.0, "s"),
     "estimation.bias_noise_m_s3": (0.0, 100.0, "m/s^3"),
-    "localization.travel_sigma_m_per_sqrt_m": (0.0, 1.0, "m/sqrt(m)"),
-    "localization.heading_sigma_rad_per_sqrt_m": (0.0, 1.0, "rad/sqrt(m)"),
-    "localization.turn_sigma_rad_per_sqrt_rad": (0.0, 1.0, "rad/sqrt(rad)"),
-    "localization.creep_sigma_per_sqrt_m": (0.0, 1.0, "1/sqrt(m)"),
-    "localization.range_sigma_m": (0.001, 1.0, "m"), "localization.range_sigma_fraction": (0.0, 0.5, ""),
-    "localization.gate_sigmas": (1.0, 10.0, ""), "localization.max_incidence_deg": (1.0, 89.0, "deg"),
-    "localization.trusted_incidence_deg": (1.0, 89.0, "deg"),
-    "localization.initial_sigma_m": (0.001, 10.0, "m"), "localization.initial_sigma_deg": (0.01, 180.0, "deg"),
-    "localization.initial_creep_sigma": (0.0, 0.5, ""),
-    "avoidance.safety_distance_m": (0.1, 3.0, "m"), "avoidance.stop_distance_m": (0.02, 1.0, "m"),
-    "avoidance.assumed_radius_m": (0.01, 2.0, "m"), "avoidance.margin_m": (0.0, 1.0, "m"),
-    "avoidance.rejoin_m": (0.0, 3.0, "m"), "avoidance.max_offset_m": (0.2, 5.0, "m"),
-    "avoidance.sweep_amplitude_deg": (0.0, 60.0, "deg"), "avoidance.sweep_period_s": (0.2, 20.0, "s"),
-    "avoidance.stationary_sweep_step_deg": (1.0, 60.0, "deg"), "avoidance.stationary_sweep_steps": (1, 12, ""),
 }
 _LISTS = {"fuzzy.centers"}
-_BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling", "avoidance.sweep_at_start",
-          "avoidance.sweep_after_stop", "avoidance.focus_sonars"}
+_BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling"}
+
+# The other tables' ranges and switches live beside the code they configure; checked here, at load.
+_PACKAGE_TABLES = {"localization": localization_config, "avoidance": planner_config}
+
+
+def _gathered():
+    """(ranges, bools) of every table: the controller's above, then each package's, in that order."""
+    ranges, bools = dict(_RANGES), set(_BOOLS)
+    for table, module in _PACKAGE_TABLES.items():
+        for key in (*module.RANGES, *module.BOOLS):
+            if not key.startswith(f"{table}.") or key in ranges or key in bools or key in _LISTS:
+                raise RuntimeError(f"{module.__name__}: key {key} is not its own [{table}] key")
+        ranges.update(module.RANGES)
+        bools.update(module.BOOLS)
+    return ranges, frozenset(bools)
+
+
+_ALL_RANGES, _ALL_BOOLS = _gathered()
 
 
 @dataclass(frozen=True)
@@ -85,21 +92,21 @@ def _flatten(data: dict, source: str) -> dict:
 
 def config_from_dict(data: dict, source: str = "<dict>") -> ControllerConfig:
     flat = _flatten(data, source)
-    known = set(_RANGES) | _LISTS | _BOOLS
+    known = set(_ALL_RANGES) | _LISTS | _ALL_BOOLS
     for key in flat:
         if key not in known:
             raise ControllerConfigError(f"{source}: unknown key {key}")
     for key in sorted(known):
         if key not in flat:
             raise ControllerConfigError(f"{source}: {key} is missing")
-    for key, (low, high, unit) in _RANGES.items():
+    for key, (low, high, unit) in _ALL_RANGES.items():
         value = flat[key]
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ControllerConfigError(f"{source}: {key} = {value!r} must be a finite number")
         if not low <= value <= high:
             raise ControllerConfigError(f"{source}: {key} = {value:g} is out of range {low:g}-{high:g} {unit}".rstrip())
         flat[key] = float(value)
-    for key in _BOOLS:
+    for key in _ALL_BOOLS:
         if not isinstance(flat[key], bool):
             raise ControllerConfigError(f"{source}: {key} = {flat[key]!r} must be true or false")
     centers = flat["fuzzy.centers"]

@@ -20,7 +20,7 @@ from host.control.delay import InputHistory
 from host.control.lyapunov import lyapunov_p
 from host.control.outer_loop import OuterLoop
 from host.control.wheel_bank import WheelBank
-from host.control.wheel_model import WheelModel, actuate, targets_from_commands
+from host.control.wheel_model import WheelModel, actuate
 from host.kinematics import Kinematics
 
 V_LIMIT_FRACTION = 0.95  # of the nominal no-load speed: headroom for the feedback terms
@@ -57,7 +57,6 @@ class Fapc:
                               bias_noise_m_s3=cfg["estimation.bias_noise_m_s3"])
         self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
         self.predict = predict and cfg["prediction.enabled"]
-        self.directions = robot.wheels.direction
         self.saturated = False
         self._steps = 0
         self._limits = [wheel.top_speeds() for wheel in self.wheels]
@@ -107,7 +106,7 @@ class Fapc:
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.model_inputs.add(m.t_s + m.delay_s, tuple(wheel.model_input() for wheel in self.wheels))
         self.saturated = saturated
-        targets = targets_from_commands(commands, self.nominal, self.directions)
+        targets = self.kin.targets_from_commands(commands)
         info = dict(v_hat=v_hat, v_ref=v_ref, v_pred=v_pred, e=[w.e for w in self.wheels],
                     b_hat=[[r.b for r in w.rules] for w in self.wheels], a_hat=[[r.a for r in w.rules] for w in self.wheels],
                     d_hat=[w.d_hat for w in self.wheels], horizon_s=horizon, pose_pred=pose_pred,

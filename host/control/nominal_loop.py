@@ -17,7 +17,6 @@ class NominalWheelController:
         self.nominal = WheelModel.nominal(robot)
         self.bank = WheelBank(robot.meters_per_count, self.kin.body_jacobian_inverse)
         self.outer = OuterLoop(cfg, self.kin, V_LIMIT_FRACTION * self.nominal.v_max_m_s)
-        self.directions = robot.wheels.direction
         self.saturated = False
 
     def shift_travel(self, travel_m) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from host.control.base import Command, Measurement, ReferenceFn
-from host.control.wheel_model import WheelModel, compensate_dead_zone, targets_from_commands
+from host.control.wheel_model import WheelModel, compensate_dead_zone
 from host.kinematics import Kinematics
 
 
@@ -17,7 +17,6 @@ class OpenLoopController:
     def __init__(self, robot, cfg=None):
         self.kin = Kinematics(robot)
         self.nominal = WheelModel.nominal(robot)
-        self.directions = robot.wheels.direction
 
     def reset(self, m: Measurement) -> None:
         pass
@@ -33,5 +32,5 @@ class OpenLoopController:
         commands = [compensate_dead_zone(self.nominal.steady_command(float(v)), self.nominal.dead_zone)
                     for v in speeds]
         commands = [max(-1.0, min(1.0, u)) for u in commands]
-        return Command(targets_from_commands(commands, self.nominal, self.directions), factor < 1.0,
+        return Command(self.kin.targets_from_commands(commands), factor < 1.0,
                        sum(abs(u) for u in commands), {})

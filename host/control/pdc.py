@@ -7,7 +7,7 @@ from host.control.base import Command, Measurement, ReferenceFn
 from host.control.fuzzy import memberships
 from host.control.lmi import pdc_gains
 from host.control.nominal_loop import NominalWheelController
-from host.control.wheel_model import WheelModel, actuate, targets_from_commands
+from host.control.wheel_model import WheelModel, actuate
 
 # Box of tracking states (integral of speed error m, speed error m/s) over which |u| <= 1 holds.
 STATE_BOX = (0.02, 0.1)
@@ -53,5 +53,5 @@ class PdcController(NominalWheelController):
         saturated = clipped or factor < 1.0
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.saturated = saturated
-        return Command(targets_from_commands(commands, self.nominal, self.directions), saturated,
+        return Command(self.kin.targets_from_commands(commands), saturated,
                        sum(abs(c) for c in commands), dict(v_hat=v_hat, v_ref=v_ref))

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from host.control.base import Command, Measurement, ReferenceFn
 from host.control.nominal_loop import NominalWheelController
-from host.control.wheel_model import WheelModel, actuate, targets_from_commands
+from host.control.wheel_model import WheelModel, actuate
 
 
 class WheelPid:
@@ -42,5 +42,5 @@ class PidController(NominalWheelController):
         saturated = clipped or factor < 1.0
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.saturated = saturated
-        return Command(targets_from_commands(commands, self.nominal, self.directions), saturated,
+        return Command(self.kin.targets_from_commands(commands), saturated,
                        sum(abs(c) for c in commands), dict(v_hat=v_hat, v_ref=v_ref))

@@ -14,6 +14,7 @@ from host.link import LinkError
 from host.localization.sonar_ekf import SonarLocalizer
 from host.protocol.messages import all_round_order
 
+STOPPED_BY_REQUEST = "stopped on request"  # the stop_event was set
 SONAR_ORDER_REPEAT_S = 1.0  # the ping order is sent again this often (8 bytes: 0.6 % of the downlink)
 
 
@@ -48,8 +49,13 @@ class RunRecord:
 
 
 class ControlSession:
+    """on_sample(row, command, measurement) sees every sample, on_event(event) every planner event
+    as it happens; stop_event (a threading.Event), once set from any thread, ends the run at the
+    next sample with the motors stopped."""
+
     def __init__(self, link, robot, controller, reference, cfg, origin=(0.0, 0.0, 0.0), settle_s: float = 1.0,
-                 emulator=None, on_sample=None, on_progress=None, planner_factory=None, wall_map=None):
+                 emulator=None, on_sample=None, on_progress=None, planner_factory=None, wall_map=None,
+                 on_event=None, stop_event=None):
         self.link, self.robot, self.controller = link, robot, controller
         self.ref_fn, self.path = placed(reference, origin)
         # With avoidance, the planner owns the reference: it starts as the placed track and
@@ -60,7 +66,7 @@ class ControlSession:
         self.delay = DelayEstimate(cfg["prediction.initial_delay_s"], cfg["prediction.max_delay_s"],
                                    robot.link.telemetry_period_s)
         self.emulator = emulator
-        self.on_sample, self.on_progress = on_sample, on_progress
+        self.on_sample, self.on_progress, self.on_event, self.stop_event = on_sample, on_progress, on_event, stop_event
         self.start_offset_window_s = cfg["estimation.start_offset_window_s"]
         self._kinematics = Kinematics(robot)
         # What the MCU was last told to ping. None: not known, as the MCU keeps the order of the
@@ -124,6 +130,7 @@ class ControlSession:
         planner, clock = self.planner, self.clock
         n_sensors = len(self.robot.sonar.angles_rad)
         base = planner.reference if planner is not None else self.ref_fn
+        events_seen = 0
         while True:
             sample = link.latest_sample(0.5)
             if sample is None:
@@ -138,12 +145,12 @@ class ControlSession:
                 self.controller.shift_travel(tuple(-z * mpc for z in zero))
             odometry_pose = pose
             # A reading of a sensor the robot does not have (a corrupt MCU) is nobody's echo.
-            fresh_echo = sample.new_sonar and sample.sonar.sensor is not None and sample.sonar.sensor < n_sensors
+            fresh_echo = sample.new_sonar and sample.sonar_sensor is not None and sample.sonar_sensor < n_sensors
             if localizer is not None:
                 start = time.perf_counter()
                 localizer.predict(t, pose)
-                if fresh_echo and sample.sonar.distance_cm is not None:
-                    localizer.correct(t, sample.sonar.sensor, sample.sonar.distance_cm / 100.0)
+                if fresh_echo and sample.sonar_m is not None:
+                    localizer.correct(t, sample.sonar_sensor, sample.sonar_m)
                 pose = localizer.pose
                 record.localizer_us.append((time.perf_counter() - start) * 1e6)
             m = Measurement(t, sample.t_mcu_s - last, tuple((c - z) * mpc for c, z in zip(sample.counts, zero)),
@@ -156,7 +163,7 @@ class ControlSession:
             if planner is not None:
                 start = time.perf_counter()
                 planner.clock_rate = clock.rate
-                planner.update(tau, pose, sample.sonar.sensor, sample.sonar.distance_cm, fresh_echo)
+                planner.update(tau, pose, sample.sonar_sensor, sample.sonar_m, fresh_echo)
                 record.planner_us.append((time.perf_counter() - start) * 1e6)
                 end = planner.end_s + self.settle_s
                 record.stopped_by = planner.stopped or "done"  # a stop may be lifted (a repaired route)
@@ -169,9 +176,11 @@ class ControlSession:
             link.send_targets(command.targets)
             if planner is not None:
                 self._send_sonar_order(t, planner.sonar_order(tau, pose))
-            row = dict(t_s=t, x_m=pose[0], y_m=pose[1], heading_rad=pose[2], targets=command.targets,
-                       saturated=command.saturated, effort=command.effort, delay_s=m.delay_s,
-                       sonar=(sample.sonar.sensor, sample.sonar.distance_cm) if sample.new_sonar else None)
+            target1, target2, target3 = command.targets
+            row = dict(t_s=t, x_m=pose[0], y_m=pose[1], heading_rad=pose[2], target1=target1, target2=target2,
+                       target3=target3, saturated=command.saturated, effort=command.effort, delay_s=m.delay_s,
+                       sonar_sensor=sample.sonar_sensor if sample.new_sonar else None,
+                       sonar_m=sample.sonar_m if sample.new_sonar else None)
             ref = base(tau)
             clock.observe(pose, base, command.info.get("wheel_limits_m_s"))
             row.update(ref_x_m=ref.x_m, ref_y_m=ref.y_m, ref_t_s=tau)
@@ -187,9 +196,16 @@ class ControlSession:
             if self.on_sample is not None:
                 self.on_sample(row, command, m)
             record.rows.append(row)
+            if self.on_event is not None and planner is not None:
+                while events_seen < len(planner.events):
+                    self.on_event(planner.events[events_seen])
+                    events_seen += 1
             if self.on_progress is not None:
                 self.on_progress(t, end)
             if tau >= end:
+                break
+            if self.stop_event is not None and self.stop_event.is_set():
+                record.stopped_by = STOPPED_BY_REQUEST
                 break
             if t >= limit:
                 record.stopped_by = f"run stopped after {limit:.0f} s, the time limit of this trajectory"

@@ -3,12 +3,16 @@
 dv/dt = -(1/tau) v + (v_max/tau) DZ(u), DZ(u) = sign(u) (|u| - delta) / (1 - delta) for |u| > delta.
 Written linear in its parameters beyond the dead zone: dv/dt = a v + b (u - delta sign(u)) with
 a = -1/tau and b = v_max / (tau (1 - delta)); delta = dead_zone_steps / span. u is the servo
-command as a fraction of the span: target = neutral + u * span (times the wheel's direction).
+command as a fraction of the span, one span for both directions (host/robot.py requires it): the
+target is neutral + u * span times the wheel's direction, by host/kinematics.py's one formula
+(`Kinematics.targets_from_commands`), which every controller sends its commands through.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from host.kinematics import servo_span_steps
 
 
 @dataclass(frozen=True)
@@ -23,7 +27,7 @@ class WheelModel:
     @classmethod
     def nominal(cls, robot) -> WheelModel:
         tau = robot.motor.time_constant_s
-        span = min(robot.servo.max_target - robot.servo.neutral, robot.servo.neutral - robot.servo.min_target)
+        span = servo_span_steps(robot.servo)
         delta = robot.motor.dead_zone_steps / span
         v_max = robot.max_wheel_speed_m_s
         return cls(-1.0 / tau, v_max / (tau * (1.0 - delta)), delta, v_max, span, robot.servo.neutral)
@@ -31,15 +35,6 @@ class WheelModel:
     def steady_command(self, v_m_s: float) -> float:
         """The command u (before dead-zone compensation) that holds speed v: -a v / b."""
         return -self.a * v_m_s / self.b
-
-
-def targets_from_commands(commands, model: WheelModel, directions) -> tuple[int, int, int]:
-    """Servo targets of three commands in [-1, 1] (already dead-zone compensated)."""
-    out = []
-    for u, d in zip(commands, directions):
-        u = max(-1.0, min(1.0, u)) * d
-        out.append(int(max(0, min(2 * model.span_steps, round(model.neutral + u * model.span_steps)))))
-    return tuple(out)
 
 
 def compensate_dead_zone(u: float, dead_zone: float, rest: float = 1e-3) -> float:

@@ -17,7 +17,7 @@ ROOM = "two_obstacles_lab"  # the paper's track in a walled room: random worlds 
 def random_world(directory: pathlib.Path, seed: int, room: bool = False) -> pathlib.Path:
     """1-3 circles of radius 0.10-0.20 m within 0.25 m of the line 0 -> 4 m, 1.1-1.8 m apart;
     room: inside the walls of the paper's track in a room (scenarios/two_obstacles_lab.toml)."""
-    from sim_device.world import load_world, scenario_path
+    from host.world.load import load_world, scenario_path
 
     rng = random.Random(seed)
     lines = [f'name = "random{seed}"', 'description = "seeded random obstacles near the line"', "[start]",
@@ -43,39 +43,30 @@ def rows_at_rejoins(rows, events) -> list[dict]:
 
 
 def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc",
-                  wall_map=None, disturbance: str = "combined-40%", planner_class=None) -> dict:
+                  room=None, disturbance: str = "combined-40%", planner_class=None) -> dict:
     """FAPC with avoidance along the x axis from where the world starts the robot; the outcome.
 
     disturbed: under `disturbance` (a name of host.eval.cases.DISTURBANCES), else none.
+    room: a world (host/world) whose walls the pose is localized against, None for odometry alone.
     planner_class: the AvoidancePlanner or a subclass of it (a benchmark's timed one).
 
     arrived: the run followed its track to the end without a stop (under wheel slip odometry
     drifts, so where the robot truly ends is reported apart, as end_error_cm).
     """
-    from host.control.session import ControlSession
-    from host.eval.cases import DISTURBANCES, make_controller
-    from host.link import Link
+    from host.eval.cases import DISTURBANCES
     from host.planner import trajectory as tr
-    from host.planner.avoidance import AvoidancePlanner
-
-    planner_class = planner_class or AvoidancePlanner
+    from host.run import RunSpec, run
 
     options = {"seed": seed, **(DISTURBANCES[disturbance].options if disturbed else {})}
-    link = Link.open(f"emu://{world}?{urllib.parse.urlencode(options)}")
-    link.connect()
-    try:
-        emu = link.port.emulator
-        accel = robot.limits.max_accel_m_s2
-        session = ControlSession(link, robot, make_controller(controller, robot, cfg),
-                                 tr.line(TRACK_LENGTH_M, CRUISE_M_S, accel, step_m=0.1), cfg, origin=emu.plant.pose,
-                                 emulator=emu, wall_map=wall_map,
-                                 planner_factory=lambda p: planner_class(robot, cfg, p, CRUISE_M_S, accel))
-        record = session.run()
-    finally:
-        link.close()
-    planner, rows = session.planner, record.rows
+    accel = robot.limits.max_accel_m_s2
+    outcome = run(RunSpec(robot, cfg, f"emu://{world}?{urllib.parse.urlencode(options)}",
+                          reference=tr.line(TRACK_LENGTH_M, CRUISE_M_S, accel, step_m=0.1), controller=controller,
+                          avoid=True, planner_speed_m_s=CRUISE_M_S, planner_accel_m_s2=accel,
+                          planner_class=planner_class, room=room, room_walls_only=True))
+    emu, record = outcome.emulator, outcome.record
+    planner, rows = outcome.planner, record.rows
     end = rows[-1]
-    goal = session.path[-1]
+    goal = outcome.path[-1]
     rejoins = [abs(r["true_y_m"] - goal[1]) * 100 for r in rows_at_rejoins(rows, planner.events)]
     return dict(collisions=emu.collisions, clearance_cm=100 * min(r["clearance_m"] for r in rows),
                 arrived=record.stopped_by == "done" and not planner.stopped, stopped=planner.stopped,

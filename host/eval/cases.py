@@ -56,25 +56,4 @@ DISTURBANCES = {d.name: d for d in [
     Disturbance("no-slip+40%", {"gain": 1.4, **_ALL_BUT_SLIP}),
 ]}
 
-CONTROLLERS = ("fapc", "pid", "pdc", "open")
-
-
-def make_controller(name: str, robot, cfg, pdc_gains=None):
-    from host.control.fapc import Fapc
-    from host.control.open_loop import OpenLoopController
-    from host.control.pdc import PdcController
-    from host.control.pid import PidController
-
-    if name == "fapc":
-        return Fapc(robot, cfg)
-    if name == "fapc-nopredict":
-        return Fapc(robot, cfg, predict=False)
-    if name == "fapc-noadapt":
-        return Fapc(robot, cfg, adapt=False)
-    if name == "pid":
-        return PidController(robot, cfg)
-    if name == "pdc":
-        return PdcController(robot, cfg, pdc_gains)
-    if name == "open":
-        return OpenLoopController(robot, cfg)
-    raise ValueError(f"unknown controller {name!r}; known: fapc, fapc-nopredict, fapc-noadapt, pid, pdc, open")
+CONTROLLERS = ("fapc", "pid", "pdc", "open")  # what kiwi eval compares by default (host/control/controllers.py)

@@ -3,13 +3,11 @@ from __future__ import annotations
 
 import urllib.parse
 
-import sim_device
-from host.control.session import ControlSession
-from host.eval.cases import DISTURBANCES, SCENARIOS, make_controller
+from host.eval.cases import DISTURBANCES, SCENARIOS
 from host.eval.metrics import summarize
-from host.link import Link
 from host.localization.wall_map import WallMap
-from sim_device.world import load_world, scenario_path
+from host.run import RunSpec, run
+from host.world.load import load_world, scenario_path
 
 
 def case_url(disturbance: str, seed: int, world: str = "empty") -> str:
@@ -25,22 +23,14 @@ def world_map(world: str, walls_only: bool = False) -> WallMap | None:
 
 
 def run_case(controller: str, scenario: str, disturbance: str, robot, cfg, seed: int = 1, pdc_gains=None,
-             settle_s: float = 1.0, on_sample=None, world: str = "empty", localize: bool = True):
+             settle_s: float = 1.0, on_sample=None, world: str = "empty", localize: bool = True, on_start=None):
     """One case; in a world with walls the pose is localized against them unless `localize` is false."""
-    sim_device.register()
-    link = Link.open(case_url(disturbance, seed, world))
-    try:
-        link.connect()
-        emulator = link.port.emulator
-        reference = SCENARIOS[scenario]()
-        ctrl = make_controller(controller, robot, cfg, pdc_gains)
-        session = ControlSession(link, robot, ctrl, reference, cfg, origin=emulator.plant.pose, settle_s=settle_s,
-                                 emulator=emulator, on_sample=on_sample,
-                                 wall_map=world_map(world) if localize else None)
-        record = session.run()
-    finally:
-        link.close()
-    metrics = summarize(record, reference.duration_s)
+    room = load_world(scenario_path(world)) if localize else None
+    outcome = run(RunSpec(robot, cfg, case_url(disturbance, seed, world), reference=SCENARIOS[scenario](),
+                          controller=controller, pdc_gains=pdc_gains, settle_s=settle_s, on_sample=on_sample,
+                          on_start=on_start, room=room))
+    record, emulator = outcome.record, outcome.emulator
+    metrics = summarize(record, outcome.reference.duration_s)
     metrics.update(controller=controller, scenario=scenario, disturbance=disturbance, seed=seed, world=world,
                    collisions=emulator.collisions)
-    return metrics, record, ctrl
+    return metrics, record, outcome.controller

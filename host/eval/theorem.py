@@ -40,20 +40,11 @@ def lyapunov_trace(robot, cfg, scenario: str, disturbance: str, seed: int = 1):
         values.append(v)
         estimates.append([[(r.a, r.b) for r in w.rules] + [w.d_hat] for w in ctrl.wheels])
 
-    import host.eval.runner as runner
+    def on_start(session):
+        holder["ctrl"], holder["emu"] = session.controller, session.emulator
 
-    original = runner.ControlSession
-
-    class Capturing(original):
-        def __init__(self, link, robot_, controller, *args, **kwargs):
-            super().__init__(link, robot_, controller, *args, **kwargs)
-            holder["ctrl"], holder["emu"] = controller, kwargs.get("emulator")
-
-    runner.ControlSession = Capturing
-    try:
-        metrics, record, ctrl = run_case("fapc", scenario, disturbance, robot, cfg, seed, on_sample=on_sample)
-    finally:
-        runner.ControlSession = original
+    metrics, record, ctrl = run_case("fapc", scenario, disturbance, robot, cfg, seed, on_sample=on_sample,
+                                     on_start=on_start)
     return times, values, estimates, ctrl.settings, metrics
 
 

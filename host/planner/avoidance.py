@@ -1,21 +1,25 @@
-"""Reflex obstacle avoidance as the paper does it: a forward sonar below the safety distance suspends
-the track, the robot follows an elliptical detour around the obstacle and rejoins the track.
+"""Sonar obstacle avoidance on a track: the AvoidancePlanner, from echoes to detours, re-plans and safe stops.
+
+Reflex avoidance as the paper does it: a forward sonar below the safety distance suspends the
+track, the robot follows an elliptical detour around the obstacle and rejoins the track.
 
 Made robust: the obstacle is estimated from the echo points, the side is chosen from the
 obstacle's offset or, on the line, by the paper's comparison of sensor pairs (its sensors 1/2
 and 3/6, generalised to the sensors 60 degrees either side of the direction of motion); the
 detour's lateral axis clears the obstacle by the robot's radius plus a margin; several
 obstacles follow one another; a detour that is itself blocked ends in a safe stop with a reason.
+The detour's shape is detour.py's, the weave sweep.py's, the ping order sonar_focus.py's.
 """
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from host.control.base import RefPoint, wrap_angle
-from host.planner.corridor import CorridorQueries
-from host.planner.detour import Hold, prepare_shapes
-from host.planner.detour_planning import AT_LIMIT_RATE, WIDEN_M, AvoidanceEvent, DetourPlanning
-from host.planner.obstacles import Obstacle, echo_point
+from host.planner.detour import STEP_M, Hold, detour_lateral, prepare_shapes
+from host.planner.obstacles import CONE_HALF_TAN, Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
 from host.planner.sonar_focus import SonarFocus
 from host.planner.sweep import StationarySweep, weave
@@ -26,9 +30,44 @@ SIDE_HALF_ANGLE_RAD = math.radians(75)  # and diagonally ahead within this
 SETTLE_BEFORE_SWEEP_S = 0.5  # after a stop, stand still this long before turning to look round
 LONGEST_PREPARED_DETOUR_M = 8.0  # detour shapes made before the run up to this length
 JOIN_M = 0.15  # an echo this near an obstacle's disc (or its expected echo) is of that obstacle
+WIDEN_M = 0.02  # a detour is re-planned wider when its obstacle turns out to need this much more
+ENDS_BESIDE_M = 0.03  # a detour that ends further than this off the track's end does not rejoin it
+# The robot's centre stays out of the obstacle's estimated disc grown by its radius and this part of
+# the margin (the abeam offset keeps all of it, and the estimates' uncertainty): the whole margin
+# lengthens the paper's detours past its 11 s (11.05-11.08 s in two of six nominal runs).
+KEEP_OUT_MARGIN_FRACTION = 0.25
+# A robot whose wheels have once been at their limit in the run (the reference's clock slowed:
+# a weak motor) keeps this part instead. It lags its reference and has no headroom to catch up
+# sideways, so it comes down behind an obstacle closer than planned; it cannot keep the track's
+# time anyway. On the paper's track the nominal robot never reaches its limit.
+LIMITED_KEEP_OUT_MARGIN_FRACTION = 0.5
+# Below this rate the reference's clock is slowed by the wheels (governor.py): they have no
+# headroom to catch up with a reference that steps sideways.
+AT_LIMIT_RATE = 0.98
 
 
-class AvoidancePlanner(CorridorQueries, DetourPlanning):
+@dataclass
+class AvoidanceEvent:
+    t_s: float
+    kind: str  # "detour", "widen", "chain", "rejoined", "stop", "swept", "retrack"
+    detail: dict = field(default_factory=dict)
+
+
+class AvoidancePlanner:
+    """Sonar avoidance on a track; implements the Planner protocol (host/planner/interface.py):
+    clock_rate, events, hits, obstacles, stopped, mode, end_s, reference(), update(), sonar_order().
+    Beyond it, for CloudRoute (host/cloud): sweeping(), stop() from outside, retrack() onto a
+    repaired route, margin and planned_path.
+
+    It owns, for one run: the settings ([avoidance] and the robot's body and sonar ring); the
+    track and the reference followed now (trajectory, t0 and its path `current`: the track, a
+    detour or a hold); the mode (sweep, track, detour, stopped) and the stop's reason; what the
+    sonars told it (latest reading per sensor, every echo point, the obstacles they were merged
+    into); and the detour under way (the obstacle avoided, its side, the offset planned, every
+    obstacle planned for, its shape in the track's frame, where it ends, a plan whose speed
+    profile is made in the next cycle).
+    """
+
     def __init__(self, robot, cfg, path_xy, cruise_m_s: float, accel_m_s2: float):
         self.robot, self.cruise, self.accel = robot, cruise_m_s, accel_m_s2
         self.safety = cfg["avoidance.safety_distance_m"]
@@ -83,8 +122,9 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         self._offsets: list[tuple[float, float]] = []   # the detour in the track's frame: (s, offset towards _side)
         self._pending = None                             # a detour planned, its speed profile not yet made
         self.planned_path: list[tuple[float, float]] = []  # the latest detour's points
+        self._heading = 0.0  # the robot's heading when the side is chosen (_sensor_towards)
 
-    # ---- the reference the controller follows -------------------------------------------
+    # ---- the reference the controller follows -----------------------------------------
     def _set_reference(self, trajectory, t0: float, index: PathIndex) -> None:
         self.trajectory, self.t0, self.current = trajectory, t0, index
 
@@ -99,12 +139,14 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
     def end_s(self) -> float:
         return self.t0 + self.trajectory.duration_s
 
-    # ---- one sample ----------------------------------------------------------------------
+    # ---- one sample -------------------------------------------------------------------
     def sweeping(self, t: float) -> bool:
         """Whether the robot is turning in place to look all round (at the start, after a stop)."""
         return isinstance(self.trajectory, StationarySweep) and t < self.t0 + self.trajectory.duration_s
 
-    def update(self, t: float, pose, sonar_sensor: int | None, sonar_cm: int | None, new_reading: bool) -> None:
+    def update(self, t: float, pose, sonar_sensor: int | None, sonar_m: float | None, new_reading: bool) -> None:
+        """One sample: the pose and the latest sonar reading, its sensor and its distance in metres
+        (None for no echo); new_reading: it arrived with this sample (it is given again until the next)."""
         self.wheels_limited = self.wheels_limited or self.clock_rate < AT_LIMIT_RATE
         if self._pending is not None:
             self._finish_plan(t)
@@ -129,9 +171,8 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
             return
         if self.mode == "detour" and self._next_obstacle(t, pose):
             return
-        distance = None if sonar_cm is None else sonar_cm / 100.0
-        self.latest[sonar_sensor] = distance
-        checked = distance is not None and self._take_echo(t, pose, sonar_sensor, distance)
+        self.latest[sonar_sensor] = sonar_m
+        checked = sonar_m is not None and self._take_echo(t, pose, sonar_sensor, sonar_m)
         if self.mode == "track" and not checked:
             # The echo, if any, had the first say; an obstacle known from before that is a ping
             # cycle inside the safety distance without one (between the cones by then, or behind
@@ -225,6 +266,205 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
             return math.atan2(ref.vy_m_s, ref.vx_m_s)
         return self._motion_at_rest
 
+    # ---- the corridor: does an obstacle reach it, which side, how far out -------------
+    def _reaches(self, o: Obstacle, s_robot: float) -> bool:
+        """Whether the obstacle's disc reaches into the corridor of the path followed now, ahead."""
+        return self._ahead_in_corridor(o, s_robot) is not None
+
+    def _ahead_in_corridor(self, o: Obstacle, s_robot: float, inside_m: float = 0.0) -> float | None:
+        """How far ahead the obstacle's near side is, if its disc, and one of its echoes, reach
+        into the corridor of the path followed now within the safety distance (less inside_m)."""
+        s_o, lat = self.current.locate((o.x_m, o.y_m))
+        ahead = s_o - o.radius_m - s_robot
+        if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount - inside_m
+                and self._points_reach(o)):
+            return ahead
+        return None
+
+    def _points_reach(self, o: Obstacle) -> bool:
+        """Whether an echo of the obstacle may lie in the corridor the robot's disc sweeps along the
+        path followed now, given where across its cone it came from. The disc fitted to a wall's
+        echoes reaches far beyond the wall; its points tell a wall beside the path from an
+        obstacle on it."""
+        if not o.points:
+            return False
+        corridor = self.r_robot + self.margin / 2
+        points, origins = np.asarray(o.points, dtype=float), np.asarray(o.origins, dtype=float)
+        across = np.hypot(*(points - origins).T) * CONE_HALF_TAN
+        return bool(np.any(self.current.distances(points) - across < corridor))
+
+    def _blocking(self, s_robot: float, inside_m: float = 0.0):
+        """The nearest known obstacle that reaches into the robot's corridor within the safety
+        distance (less inside_m) ahead, or None."""
+        best = None
+        for o in self.obstacles:
+            ahead = self._ahead_in_corridor(o, s_robot, inside_m)
+            if ahead is not None and (best is None or ahead < best[0]):
+                best = (ahead, o)
+        return None if best is None else best[1]
+
+    def _beside(self, lateral: float, s_hit: float, s_robot: float) -> bool:
+        """An echo on the detour itself, ahead within the safety distance and before its end."""
+        return (abs(lateral) < self.r_robot + self.margin / 2 and s_hit - s_robot < self.safety + self.mount
+                and s_hit < self._detour_end_s)
+
+    def _choose_side(self, obstacle: Obstacle, motion: float) -> int:
+        """+1 to pass on the left of the direction of motion, -1 on the right: away from the
+        obstacle's offset, or for one on the line the paper's sensor pairs."""
+        _, lateral = self.track.locate((obstacle.x_m, obstacle.y_m))
+        if abs(lateral) > max(0.03, obstacle.uncertainty_m / 2):
+            side = -1 if lateral > 0 else 1
+        else:
+            left = self.latest.get(self._sensor_towards(motion + math.radians(60)))
+            right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
+            # Free beyond the widest detour's reach along the pair's rays is free enough: a wall
+            # 1.5 m aside must not pick the side when either would do.
+            reach = (self.max_offset + self.r_robot + self.margin) / math.sin(math.radians(60)) - self.mount
+            left = reach if left is None else min(left, reach)
+            right = reach if right is None else min(right, reach)
+            side = 1 if left >= right else -1
+        return side
+
+    def _sensor_towards(self, world_angle: float) -> int:
+        heading = self._heading
+        return min(range(len(self.sensors)), key=lambda i: abs(wrap_angle(heading + self.sensors[i] - world_angle)))
+
+    def _need(self, obstacle: Obstacle, side: int) -> float:
+        _, lat_obs = self.track.locate((obstacle.x_m, obstacle.y_m))
+        return side * lat_obs + obstacle.radius_m + self.r_robot + self.margin + min(obstacle.uncertainty_m, 0.15)
+
+    # ---- detours: the next obstacle on one, planning one, its speed profile -----------
+    def _next_obstacle(self, t: float, pose) -> bool:
+        """On a detour, at each reading: a known obstacle other than the one being passed that
+        reaches into the detour's corridor is dealt with now, whether or not it echoes again.
+        With room to start a detour after the rejoin, it waits for the rejoin; without, on the
+        same side it joins the detour under way, on the other a detour of its own starts from
+        here, or, too close to the one being passed to go between them, the detour under way
+        widens to pass it on its side too. True if re-planned."""
+        s_robot = self.current.progress(pose)
+        for o in self.obstacles:
+            if any(o is p for p in self._planned_for) or not self._reaches(o, s_robot):
+                continue
+            ref = self.reference(t)
+            motion = math.atan2(ref.vy_m_s, ref.vx_m_s)
+            self._heading = pose[2]
+            # Room to rejoin before it: the rejoin plans its own detour (merged, the robot would
+            # stay off the track between the two), however few its echoes (a single far echo,
+            # up to 0.2 m aside in its cone, once had a detour merged around where the obstacle
+            # was not: disturbed random worlds 90 and 160 then passed the real one too close).
+            s_near = self.track.locate((o.x_m, o.y_m))[0] - o.radius_m
+            room = s_near - self._offsets[-1][0] >= self.r_robot + self.stop_distance
+            if self._choose_side(o, motion) == self._side:
+                if room:
+                    continue
+                self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
+                return True
+            passing = self._avoiding
+            # Too close to the one being passed for the robot to go between: no slalom, which
+            # would cross it. Where the two discs overlap it is most often the same obstacle, its
+            # far echoes taken for another: left alone. Otherwise the detour under way is widened
+            # to pass this one on its side too (waiting for room to slalom, random world 180
+            # under the disturbances drove into the second obstacle).
+            apart = (math.inf if passing is None else
+                     math.dist((o.x_m, o.y_m), (passing.x_m, passing.y_m)) - o.radius_m - passing.radius_m)
+            if apart < 2 * (self.r_robot + self.margin):
+                if apart <= 0.0 or room or len(o.points) < 2:
+                    continue
+                self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
+                return True
+            # The other side: a slalom, once the robot is abeam the obstacle it is passing.
+            s_here = self.track.locate((pose[0], pose[1]), window=60)[0]
+            if len(o.points) < 2 or (passing is not None
+                                     and s_here < self.track.locate((passing.x_m, passing.y_m))[0]):
+                continue
+            if not room:
+                self._plan_detour(t, pose, o, motion)
+                return True
+        return False
+
+    def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False,
+                     merge: bool = False, at_least_m: float = 0.0) -> None:
+        """A detour around `obstacle` from where the robot is. keep_side: a widening (or, with
+        merge, the next obstacle on the same side: the detour under way is kept where it is wider).
+        at_least_m: the least offset beside the obstacle."""
+        self._heading = pose[2]
+        side = self._side if keep_side else self._choose_side(obstacle, motion)
+        track = self.track
+        # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
+        # would otherwise cut the corner towards the obstacle.
+        ref = self.reference(t)
+        s_robot, n_robot = track.locate((pose[0], pose[1]), window=60)
+        s_ref, n_ref = track.locate((ref.x_m, ref.y_m), window=60)
+        s_start = min(s_robot, s_ref)
+        s_obs, lat_obs = track.locate((obstacle.x_m, obstacle.y_m))
+        s_end = min(track.length_m, s_obs + obstacle.radius_m + self.rejoin)
+        if s_end - s_start < 2 * STEP_M:
+            self._stop(t, pose, "no room to detour before the end of the track")
+            return
+        need = self._need(obstacle, side)
+        if need < WIDEN_M:
+            return  # it clears the corridor after all (a wall beside the path)
+        if keep_side and obstacle is self._avoiding:
+            # An estimate that grew once tends to grow again as the robot closes in: widen by
+            # as much again, so the robot is not always one re-plan behind.
+            need = max(need + (need - self._planned_need), self._planned_need + WIDEN_M)
+        need = max(need, at_least_m)
+        if need > self.max_offset:
+            self._stop(t, pose, f"detour blocked: round the obstacle at ({obstacle.x_m:.2f}, {obstacle.y_m:.2f}) it "
+                                f"would leave the track by {need:.3f} m, more than avoidance.max_offset_m = "
+                                f"{self.max_offset:g} m")
+            return
+        n_here = side * n_robot
+        keep_out = LIMITED_KEEP_OUT_MARGIN_FRACTION if self.wheels_limited else KEEP_OUT_MARGIN_FRACTION
+        keep_clear = (s_obs, side * lat_obs, obstacle.radius_m + self.r_robot + self.margin * keep_out)
+        passing = self._avoiding
+        keep_below = None
+        if passing is not None and passing is not obstacle and side != self._side and self.mode == "detour":
+            # A slalom from beside the obstacle being passed: the path crosses over only beyond it.
+            s_p, lat_p = track.locate((passing.x_m, passing.y_m))
+            # Its echoes stop the robot within half the margin (_beside): the path keeps outside that.
+            keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2)
+        offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
+                                 n_here, widening=keep_side, previous=self._offsets if merge else None,
+                                 keep_clear=keep_clear, n_reference=side * n_ref,
+                                 blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
+                                 keep_below=keep_below)
+        s_end = offsets[-1][0]
+        self._offsets = offsets
+        # Held up by the keep-out to the very end of the track: the detour cannot come back to
+        # it, and the robot would end beside the end rather than at it.
+        beside = offsets[-1][1]
+        self._ends_beside = None if beside <= ENDS_BESIDE_M else (
+            f"the end of the track is within the keep-out of the obstacle at ({obstacle.x_m:.2f}, "
+            f"{obstacle.y_m:.2f}): its detour ends {beside:.2f} m beside it")
+        grid, lateral = np.array(offsets).T
+        points = track.points_at(grid, side * lateral)
+        # The rest of the track keeps its own points (a straight track needs few).
+        rest = [track.point_at(s_end, 0.0)] + [p for p, si in zip(track.points, track.s) if si > s_end + STEP_M]
+        detour = points + rest[1:]
+        # Its speed profile is made in the next cycle (_finish_plan): the two halves of the work
+        # each fit well inside a cycle's budget; the robot keeps its reference 15 ms longer.
+        self._pending, self.planned_path = (detour, len(points)), detour
+        self.mode = "detour"
+        self._avoiding, self._side, self._planned_need = obstacle, side, need
+        if not any(obstacle is p for p in self._planned_for):
+            self._planned_for.append(obstacle)
+        self.events.append(AvoidanceEvent(t, "chain" if merge else "widen" if keep_side else "detour", dict(
+            obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
+            side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
+            along_axis_m=round((s_end - s_start) / 2, 3))))
+
+    def _finish_plan(self, t: float) -> None:
+        detour, n_points = self._pending
+        self._pending = None
+        ref = self.reference(t)
+        trajectory = from_path("detour", detour, self.cruise, self.accel,
+                               start_speed_m_s=math.hypot(ref.vx_m_s, ref.vy_m_s))
+        index = PathIndex(detour)
+        self._set_reference(trajectory, t, index)
+        self._detour_end_s = index.s[n_points - 1]  # where the detour's last point meets the track
+
+    # ---- stops and new tracks ---------------------------------------------------------
     def retrack(self, t: float, pose, path_xy, why: str) -> None:
         """A new track from where the robot stands (a repaired route): the stop is lifted and the
         obstacles seen so far are left to the route, which was planned around them."""
@@ -255,5 +495,3 @@ class AvoidancePlanner(CorridorQueries, DetourPlanning):
         self.stopped = reason
         self.mode = "stopped"
         self.events.append(AvoidanceEvent(t, "stop", dict(reason=reason, x_m=pose[0], y_m=pose[1])))
-
-    _heading = 0.0

@@ -1,1 +1,1 @@
-"""The cloud service: FastAPI app, map store, background roadmap precomputation, limits (docs/cloud.md)."""
+"""The cloud service: FastAPI app, maps, roadmap precompute, gain synthesis, adaptive updates, limits (docs/cloud.md)."""

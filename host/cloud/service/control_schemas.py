@@ -33,7 +33,7 @@ class PdcAnswer(BaseModel):
 
 
 class GainsAnswer(BaseModel):
-    inputs_sha256: str = Field(description="sha256 of the validated inputs in canonical JSON (host/cloud/gains_math.py)")
+    inputs_sha256: str = Field(description="sha256 of the validated inputs in canonical JSON (host/cloud/shared/control_wire.py)")
     controller_source: str = Field(description="'request' or 'service default'")
     lyapunov: LyapunovAnswer
     pdc: PdcAnswer

@@ -6,7 +6,7 @@ import logging
 import multiprocessing
 from collections import OrderedDict
 
-from host.cloud import gains_math
+from host.cloud.service import gains_math
 from host.cloud.service.worker_watchdog import exit_with_parent
 
 log = logging.getLogger("kiwi.cloud")

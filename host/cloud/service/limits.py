@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from sim_device.world import World, WorldError, world_from_dict
+from host.world.load import World, WorldError, world_from_dict
 
 MAX_COORD_M = 10_000.0
 MAX_AREA_M2 = 1.0e6
@@ -33,7 +33,7 @@ def _coords(value, where: str):
 
 
 def check_world(world_dict: dict, map_id: str) -> World:
-    """Limits first (cheap, bounded), then the emulator's own rules (sim_device.world.world_from_dict)."""
+    """Limits first (cheap, bounded), then the emulator's own rules (host.world.load.world_from_dict)."""
     if not isinstance(world_dict, dict):
         raise LimitError("world must be a JSON object with the scenario TOML's structure")
     for key in ("circle", "polygon", "wall"):

@@ -19,10 +19,10 @@ def compute_roadmap_payload(map_id: str, map_version: int, generation: int, worl
     """Runs in a worker process: world -> roadmap -> message (bytes, gzipped, nodes, edges, build seconds)."""
     import gzip
 
-    from host.cloud.geometry import ObstacleSet
-    from host.cloud.roadmap import PlanningParams, build_roadmap
-    from host.cloud.wire import encode_roadmap
-    from sim_device.world import world_from_dict
+    from host.cloud.shared.geometry import ObstacleSet
+    from host.cloud.shared.roadmap import PlanningParams, build_roadmap
+    from host.cloud.shared.wire import encode_roadmap
+    from host.world.load import world_from_dict
 
     params = PlanningParams(**{**planning, "seed": planning.get("seed", 0) * 1_000_003 + generation})
     roadmap = build_roadmap(ObstacleSet.from_world(world_from_dict(world_dict, f"map {map_id}")), params)

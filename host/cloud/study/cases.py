@@ -7,10 +7,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host.cloud.geometry import ObstacleSet
-from host.cloud.maps import free_queries, random_world_dict
-from host.cloud.optimum import VisibilityGraph
-from sim_device.world import scenario_path, world_from_dict
+from host.cloud.shared.geometry import ObstacleSet
+from host.cloud.study.maps import free_queries, random_world_dict
+from host.cloud.study.optimum import VisibilityGraph
+from host.world.load import scenario_path, world_from_dict
 
 # Obstacles the roadmap does not know, dropped on the optimal path at 1/3 and 2/3 of its length.
 CHANGE_RADIUS_M = 0.25

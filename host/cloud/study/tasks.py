@@ -7,12 +7,12 @@ import time
 
 import numpy as np
 
-from host.cloud.geometry import ObstacleSet
-from host.cloud.planner import RoadmapPlanner
-from host.cloud.roadmap import PlanningParams, build_roadmap
+from host.cloud.robot.planner import RoadmapPlanner
+from host.cloud.shared.geometry import ObstacleSet
+from host.cloud.shared.roadmap import PlanningParams, build_roadmap
+from host.cloud.shared.wire import decode_roadmap, encode_roadmap
 from host.cloud.study.cases import MapCase
-from host.cloud.wire import decode_roadmap, encode_roadmap
-from sim_device.world import world_from_dict
+from host.world.load import world_from_dict
 
 
 def _valid(waypoints: np.ndarray, obstacles: ObstacleSet, clearance_m: float) -> bool:

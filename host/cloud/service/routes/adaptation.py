@@ -7,8 +7,8 @@ import time
 
 from fastapi import APIRouter, Depends, HTTPException, Response
 
-from host.cloud import gains_math
-from host.cloud.adapt_session import AdaptSession, BatchError
+from host.cloud.service import gains_math
+from host.cloud.service.adapt_session import AdaptSession, BatchError
 from host.cloud.service.control_schemas import AdaptAnswer, AdaptSessionCreate, TelemetryBatch
 from host.cloud.service.state import ServiceState, service_state
 

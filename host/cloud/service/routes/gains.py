@@ -4,10 +4,11 @@ from __future__ import annotations
 from fastapi import APIRouter, Depends, HTTPException
 from fastapi.responses import JSONResponse
 
-from host.cloud import gains_math
+from host.cloud.service import gains_math
 from host.cloud.service.control_schemas import GainsAnswer, GainsRequest
 from host.cloud.service.gains_pool import Busy, GainsPool, Overdue
 from host.cloud.service.state import ServiceState, service_state
+from host.cloud.shared.control_wire import config_to_dict, inputs_hash
 
 router = APIRouter(prefix="/v1", tags=["controller"])
 
@@ -35,14 +36,14 @@ async def gains(request: GainsRequest, state: ServiceState = Depends(service_sta
     except gains_math.GainsInputError as exc:
         raise HTTPException(422, str(exc)) from None
     source = "request" if request.controller is not None else "service default"
-    key = gains_math.inputs_hash(robot, cfg)
+    key = inputs_hash(robot, cfg)
     pool: GainsPool = state.services["gains"]
     answer = pool.cached(key)
     cached = answer is not None
     if answer is None:
         try:
             # The validated, canonical inputs go to the worker: the hash is of exactly what is solved.
-            answer = await pool.compute(key, robot.to_dict(), gains_math.config_to_dict(cfg))
+            answer = await pool.compute(key, robot.to_dict(), config_to_dict(cfg))
         except (Busy, Overdue) as exc:
             return JSONResponse({"detail": str(exc)}, 503, {"retry-after": "1"})
         except ValueError as exc:  # LmiInfeasible, UnstableReferenceModel: the inputs admit no gains

@@ -1,0 +1,1 @@
+"""What the robot and the service both import: geometry, roadmaps and their wire format, the controllers' contract."""
