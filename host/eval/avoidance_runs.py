@@ -1,11 +1,13 @@
 """Avoidance runs on the emulator for tests and benchmarks: seeded random worlds, and one run's outcome."""
 from __future__ import annotations
 
-import bisect
-import math
 import pathlib
 import random
 import urllib.parse
+
+from host.eval.run_report import rows_at_rejoins, run_report
+
+__all__ = ["CRUISE_M_S", "ROOM", "TRACK_LENGTH_M", "avoidance_run", "random_world", "rows_at_rejoins"]
 
 TRACK_LENGTH_M = 4.0
 CRUISE_M_S = 0.5  # the two-obstacle experiment's cruise speed (the demo's target figures are at it)
@@ -36,12 +38,6 @@ def random_world(directory: pathlib.Path, seed: int, room: bool = False) -> path
     return path
 
 
-def rows_at_rejoins(rows, events) -> list[dict]:
-    """The sample at each of the planner's rejoins (its events are on the reference's clock)."""
-    times = [r["ref_t_s"] for r in rows]
-    return [rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)] for e in events if e.kind == "rejoined"]
-
-
 def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, cfg, controller: str = "fapc",
                   room=None, disturbance: str = "combined-40%", planner_class=None) -> dict:
     """FAPC with avoidance along the x axis from where the world starts the robot; the outcome.
@@ -50,8 +46,10 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
     room: a world (host/world) whose walls the pose is localized against, None for odometry alone.
     planner_class: the AvoidancePlanner or a subclass of it (a benchmark's timed one).
 
-    arrived: the run followed its track to the end without a stop (under wheel slip odometry
-    drifts, so where the robot truly ends is reported apart, as end_error_cm).
+    arrived: the ground truth within 3 cm of the track's end (host/eval/metrics.py), the one
+    definition; ended_without_stop: the run reached its reference's end without a safe stop
+    (what was counted before: under the wheel slip such a run may end 10-12 cm short);
+    report: host/eval/run_report.py's account of the run.
     """
     from host.eval.cases import DISTURBANCES
     from host.planner import trajectory as tr
@@ -65,12 +63,12 @@ def avoidance_run(world: str | pathlib.Path, seed: int, disturbed: bool, robot, 
                           planner_class=planner_class, room=room, room_walls_only=True))
     emu, record = outcome.emulator, outcome.record
     planner, rows = outcome.planner, record.rows
-    end = rows[-1]
     goal = outcome.path[-1]
     rejoins = [abs(r["true_y_m"] - goal[1]) * 100 for r in rows_at_rejoins(rows, planner.events)]
+    report = run_report(record, planner, emu)
     return dict(collisions=emu.collisions, clearance_cm=100 * min(r["clearance_m"] for r in rows),
-                arrived=record.stopped_by == "done" and not planner.stopped, stopped=planner.stopped,
-                end_error_cm=100 * math.dist((end["true_x_m"], end["true_y_m"]), goal), rejoin_cm=rejoins,
+                arrived=report["arrived"], ended_without_stop=record.stopped_by == "done" and not planner.stopped,
+                stopped=planner.stopped, end_error_cm=report["end_error_cm"], rejoin_cm=rejoins, report=report,
                 detours=sum(e.kind in ("detour", "chain") for e in planner.events),
                 planner_max_us=max(record.planner_us),
                 events=[e.kind for e in planner.events], record=record, planner=planner,
