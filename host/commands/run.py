@@ -3,9 +3,12 @@ from __future__ import annotations
 
 import json
 import os
+import sys
+import urllib.parse
 
 from host.commands import CliError
 from host.commands.common import Progress, add_port_options, check_link_options, finite, load_world_option
+from host.commands.outcome import finish, report_lines, warn_blocked
 from host.run.spec import CLOUD_WAIT_RANGE_S, MIN_SPEED_M_S, within
 
 
@@ -25,6 +28,9 @@ def add_parser(subparsers):
     parser.add_argument("--log", default=None, metavar="FILE", help="write a .jsonl or .csv log of every sample")
     parser.add_argument("--plot", default=None, metavar="FILE.png", help="plot reference, odometry (and the localized pose) and truth")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    parser.add_argument("--no-avoid", action="store_true",
+                        help="follow the track without sonar avoidance (by default the robot avoids whenever it "
+                             "has sonars, on every trajectory)")
     parser.add_argument("--room", default=None, metavar="WORLD",
                         help="a world file or scenario name of the room the robot is in: the pose is odometry "
                              "corrected by sonar echoes off its walls and fixtures (docs/localization.md); without "
@@ -55,6 +61,7 @@ def add_parser(subparsers):
 def run(args) -> int:
     from host.control.config import load_controller_config
     from host.eval.metrics import summarize
+    from host.eval.run_report import run_report
     from host.robot import load_robot
     from host.run import CloudOptions, RunError, RunSpec
     from host.run import run as run_control
@@ -83,10 +90,18 @@ def run(args) -> int:
         log = RunLog(args.log)
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    if args.no_avoid and cloud is not None and args.route == "roadmap":
+        raise CliError("--no-avoid: the cloud's roadmap route always avoids with the sonars; use --route trajectory")
+    avoid = False if args.no_avoid else None
+    if args.no_avoid:
+        print("kiwi run: avoidance off (--no-avoid): the robot will not leave the track for an obstacle",
+              file=sys.stderr)
+    if cloud is None or args.route == "trajectory":
+        _warn_if_blocked(args, robot, speed, room, not args.no_avoid)
     progress = Progress(0.0, f"run {args.controller}" + (" (cloud)" if cloud else ""))
     spec = RunSpec(robot, cfg, args.port, reference=args.trajectory or "line", speed_m_s=speed,
                    controller=args.controller, baud=args.baud, timeout_s=args.timeout, room=room, cloud=cloud,
-                   log=log, on_progress=lambda t, end: progress.update(t, total_s=end))
+                   avoid=avoid, log=log, on_progress=lambda t, end: progress.update(t, total_s=end))
     try:
         outcome = run_control(spec)
     except RunError as exc:
@@ -96,22 +111,57 @@ def run(args) -> int:
         log.close()
     record, reference, emulator = outcome.record, outcome.reference, outcome.emulator
     result = summarize(record, reference.duration_s)
-    result.update(controller=args.controller, trajectory=reference.name, link=outcome.link_summary,
-                  collisions=emulator.collisions if emulator else None,
-                  source="ground truth" if emulator else ("localized" if room is not None else "odometry"))
+    report = run_report(record, outcome.planner, emulator)
+    # The one arrival (host/eval/metrics.py): wherever the reference's clock was when it happened.
+    result.update(report, controller=args.controller, trajectory=reference.name, link=outcome.link_summary,
+                  time_s=report["arrival_s"] if report["arrived"] else record.duration_s,
+                  final_error_cm=report["end_error_cm"])
     if cloud is not None:
-        result.update(cloud=outcome.cloud, source="ground truth" if emulator else "odometry",
-                      min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator else None)
+        result["cloud"] = outcome.cloud
     if record.localizer is not None:
         result["localization"] = dict(room=room.source, **record.localizer.summary())
-    code = _report(args, result, record, reference, emulator, robot)
-    if cloud is not None and not args.json:
-        loop = outcome.cloud["loop"]
-        print(f"  cloud: {outcome.cloud.get('route_source', 'trajectory')}; controller step "
-              f"{loop['controller_step_us']['p99']} us p99; loop period {loop['period_ms']['median']} / "
-              f"{loop['period_ms']['p99']} / {loop['period_ms']['max']} ms (median / p99 / max), "
-              f"{loop['skipped_samples']} samples skipped; stopped: {record.stopped_by}")
-    return code
+    if args.plot:
+        from host.plot import plot_run
+
+        plot_run(args.plot, record, outcome.planner, emulator.world if emulator else None, robot.body.radius_m,
+                 f"kiwi run: {args.controller} on {reference.name}"
+                 + ("" if outcome.planner is not None else ", without avoidance"))
+    if args.json:
+        print(json.dumps(result, default=str))
+    else:
+        _print(args, result, reference)
+        if cloud is not None:
+            loop = outcome.cloud["loop"]
+            print(f"  cloud: {outcome.cloud.get('route_source', 'trajectory')}; controller step "
+                  f"{loop['controller_step_us']['p99']} us p99; loop period {loop['period_ms']['median']} / "
+                  f"{loop['period_ms']['p99']} / {loop['period_ms']['max']} ms (median / p99 / max), "
+                  f"{loop['skipped_samples']} samples skipped; stopped: {record.stopped_by}")
+    return finish("run", report, args.json)
+
+
+def _warn_if_blocked(args, robot, speed, room, avoiding: bool) -> None:
+    """On a known map (--room, or the emu:// port's world), one line if the track runs into one of
+    its obstacles, placed where the robot will start."""
+    from host.control.session import placed
+    from host.planner.references import as_trajectory
+
+    world = None
+    if args.port.startswith("emu://"):
+        from host.world.load import WorldError, load_world, scenario_path
+
+        name = urllib.parse.urlsplit(args.port)
+        name = (name.netloc + name.path).rstrip("/") or "empty"
+        try:
+            world = load_world(scenario_path(name))
+        except (WorldError, OSError):
+            world = None  # the link names a bad world when it opens
+    start = world if world is not None else room
+    known = room if room is not None else world
+    if known is None or start is None:
+        return
+    trajectory = as_trajectory(args.trajectory or "line", speed, robot)
+    origin = (start.start.x_m, start.start.y_m, start.start.heading_rad)
+    warn_blocked("run", known, placed(trajectory, origin)[1], robot.body.radius_m, known.name, avoiding)
 
 
 def _room(name):
@@ -124,32 +174,13 @@ def _room(name):
     return room
 
 
-def _report(args, result, record, reference, emulator, robot) -> int:
-    if args.plot:
-        _plot(args.plot, record, emulator, robot)
-    if args.json:
-        print(json.dumps(result, default=str))
-    else:
-        print(f"{args.controller} on {reference.name} ({reference.length_m:.2f} m, {reference.duration_s:.1f} s): "
-              f"RMS cross-track {result['rms_xtrack_cm']:.2f} cm, max {result['max_xtrack_cm']:.2f} cm, final error "
-              f"{result['final_error_cm']:.2f} cm ({result['source']}); controller step {result['step_us_median']:.0f} us "
-              f"median; {result['saturated']} saturated samples")
-        print("  link: " + ", ".join(f"{k} {v}" for k, v in result["link"].items()))
-        if "localization" in result:
-            print("  localization: " + ", ".join(f"{k} {v}" for k, v in result["localization"].items()))
-    return 0
-
-
-def _plot(path, record, emulator, robot):
-    from host.plot import plot_paths
-
-    rows = record.rows
-    if record.localizer is not None:
-        paths = {"commanded": record.path, "localized": [(r["x_m"], r["y_m"]) for r in rows],
-                 "odometry": [(r["odometry_x_m"], r["odometry_y_m"]) for r in rows]}
-    else:
-        paths = {"commanded": record.path, "odometry": [(r["x_m"], r["y_m"]) for r in rows]}
-    if emulator:
-        paths["ground truth"] = [(r["true_x_m"], r["true_y_m"]) for r in rows]
-    plot_paths(path, paths, "kiwi run", emulator.world if emulator else None, robot.body.radius_m)
-
+def _print(args, result, reference) -> None:
+    print(f"{args.controller} on {reference.name} ({reference.length_m:.2f} m, {reference.duration_s:.1f} s): "
+          f"RMS cross-track {result['rms_xtrack_cm']:.2f} cm, max {result['max_xtrack_cm']:.2f} cm, final error "
+          f"{result['final_error_cm']:.2f} cm ({result['source']}); controller step {result['step_us_median']:.0f} us "
+          f"median; {result['saturated']} saturated samples")
+    print("  link: " + ", ".join(f"{k} {v}" for k, v in result["link"].items()))
+    if "localization" in result:
+        print("  localization: " + ", ".join(f"{k} {v}" for k, v in result["localization"].items()))
+    for line in report_lines(result):
+        print(line)

@@ -67,12 +67,12 @@ def run_report(record, planner, emulator) -> dict:
     outside = [d for r, d in zip(rows, off)
                if not any(a <= r.get("ref_t_s", -math.inf) < b for a, b in spans)]
     stop = next((e for e in reversed(events) if e.kind == "stop"), None)
-    clearance = [r["clearance_m"] for r in rows if "clearance_m" in r]
     report = dict(
         source=source, arrived=arrival is not None, arrival_s=arrival,
         end_error_cm=round(100 * math.dist(positions[-1], end), 2), stopped_by=record.stopped_by,
         collisions=emulator.collisions if emulator is not None else None,
-        min_clearance_cm=round(100 * min(clearance), 2) if clearance else None,
+        # Every physics step's, as the contacts are counted (the samples' may miss a touch between them).
+        min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator is not None else None,
         avoidance=planner is not None,
         detours=_detours(rows, events, off),
         safe_stop=dict(reason=planner.stopped, t_s=round(stop.t_s, 3), x_m=round(stop.detail["x_m"], 3),

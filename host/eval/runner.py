@@ -24,11 +24,13 @@ def world_map(world: str, walls_only: bool = False) -> WallMap | None:
 
 def run_case(controller: str, scenario: str, disturbance: str, robot, cfg, seed: int = 1, pdc_gains=None,
              settle_s: float = 1.0, on_sample=None, world: str = "empty", localize: bool = True, on_start=None):
-    """One case; in a world with walls the pose is localized against them unless `localize` is false."""
+    """One case; in a world with walls the pose is localized against them unless `localize` is false.
+    Without avoidance: the controllers are compared on their tracking alone (the planner's weave
+    of the heading and its detours would be part of every figure)."""
     room = load_world(scenario_path(world)) if localize else None
     outcome = run(RunSpec(robot, cfg, case_url(disturbance, seed, world), reference=SCENARIOS[scenario](),
                           controller=controller, pdc_gains=pdc_gains, settle_s=settle_s, on_sample=on_sample,
-                          on_start=on_start, room=room))
+                          on_start=on_start, room=room, avoid=False))
     record, emulator = outcome.record, outcome.emulator
     metrics = summarize(record, outcome.reference.duration_s)
     metrics.update(controller=controller, scenario=scenario, disturbance=disturbance, seed=seed, world=world,

@@ -13,6 +13,7 @@ from typing import Any
 from host.control.controllers import make_controller
 from host.control.session import ControlSession, RunRecord
 from host.planner.references import as_trajectory
+from host.run.avoid import avoidance_factory
 from host.run.spec import RunError, RunSpec
 
 
@@ -54,19 +55,6 @@ def origin_pose(emulator, room) -> tuple[float, float, float]:
     if room is not None:
         return (room.start.x_m, room.start.y_m, room.start.heading_rad)
     return (0.0, 0.0, 0.0)
-
-
-def avoidance_factory(spec: RunSpec):
-    """The planner the session builds on the placed track, or None without avoidance."""
-    if not spec.avoid:
-        return None
-    from host.planner.avoidance import AvoidancePlanner
-    from host.planner.references import run_accel_m_s2
-
-    cls = spec.planner_class or AvoidancePlanner
-    speed = spec.planner_speed_m_s if spec.planner_speed_m_s is not None else spec.speed_m_s
-    accel = spec.planner_accel_m_s2 if spec.planner_accel_m_s2 is not None else run_accel_m_s2(spec.robot)
-    return lambda path: cls(spec.robot, spec.cfg, path, speed, accel)
 
 
 def _wall_map(spec: RunSpec):

@@ -17,6 +17,11 @@ def within(value: float, bounds) -> bool:
     return math.isfinite(value) and bounds[0] <= value <= bounds[1]
 
 
+def has_sonars(robot) -> bool:
+    """Whether the robot description has a sonar ring with sensors (robot.sonar.angles_deg)."""
+    return bool(getattr(getattr(robot, "sonar", None), "angles_deg", ()))
+
+
 class RunError(ValueError):
     """A run that cannot be assembled, in one line naming what is wrong (the CLI prints it, exit 2)."""
 
@@ -40,8 +45,9 @@ class RunSpec:
     host/planner/references.py; with a cloud roadmap route it only gives the goal (CloudOptions).
 
     avoid: sonar avoidance (host/planner/avoidance.py) owns the reference, at planner_speed_m_s
-    and planner_accel_m_s2 (default: the reference's speed and run acceleration); planner_class
-    is AvoidancePlanner or a subclass (a benchmark's timed one).
+    and planner_accel_m_s2 (default: the reference's speed and run acceleration); None (the
+    default): whenever the robot has sonars; False for a run that must not (a controller
+    comparison on open floor). planner_class is AvoidancePlanner or a subclass (a benchmark's timed one).
     room: the world the robot is in; the pose is localized against its walls (and its fixtures and
     obstacles unless room_walls_only); a room with nothing to range against leaves odometry alone. Callbacks: on_sample(row, command, measurement) every
     sample, on_event(event) every planner event, on_progress(t_s, end_s), on_start(session) once
@@ -58,7 +64,7 @@ class RunSpec:
     baud: int | None = None  # default: the robot description's link.baud
     timeout_s: float = 1.0  # per identify attempt
     settle_s: float = 1.0
-    avoid: bool = False
+    avoid: bool | None = None  # None: avoid when the robot has sonars (has_sonars)
     planner_speed_m_s: float | None = None
     planner_accel_m_s2: float | None = None
     planner_class: Any = None
@@ -72,6 +78,11 @@ class RunSpec:
     on_start: Callable | None = None  # on_start(session): the assembled ControlSession, before its first sample
     stop: Any = None
     extras: dict = field(default_factory=dict)
+
+    @property
+    def avoids(self) -> bool:
+        """Whether this run avoids obstacles: as asked, or by default whenever the robot has sonars."""
+        return has_sonars(self.robot) if self.avoid is None else bool(self.avoid)
 
     def check(self) -> None:
         """Raises RunError for a value out of range."""
@@ -88,5 +99,8 @@ class RunSpec:
             if not within(self.cloud.wait_s, CLOUD_WAIT_RANGE_S):
                 raise RunError(f"cloud wait {self.cloud.wait_s:g} s must be within "
                                f"{CLOUD_WAIT_RANGE_S[0]:g}-{CLOUD_WAIT_RANGE_S[1]:g} s")
+            if self.cloud.route == "roadmap" and self.avoid is False:
+                raise RunError("the cloud's roadmap route always avoids with the sonars (CloudRoute): turning "
+                               "avoidance off needs route trajectory")
             if self.cloud.adapt == "cloud" and self.controller != "fapc":
                 raise RunError("cloud adaptation needs the fapc controller (the cloud estimates the FAPC's rule models)")

@@ -32,6 +32,7 @@ class CloudRobotRun:
         """(controller, reference, planner factory, origin or None), the network's waits done."""
         from host.cloud.robot.loop_clock import LoopClock
         from host.planner.references import as_trajectory
+        from host.run.avoid import avoidance_factory
 
         spec = self.spec
         self.controller = self._controller()
@@ -39,7 +40,10 @@ class CloudRobotRun:
             if self.options.route == "roadmap":
                 origin, reference, factory = self._route()
             else:
-                origin, reference, factory = None, as_trajectory(spec.reference, spec.speed_m_s, spec.robot), None
+                # The track followed as without a cloud: with sonar avoidance unless the run says not.
+                origin = None
+                reference = as_trajectory(spec.reference, spec.speed_m_s, spec.robot)
+                factory = avoidance_factory(spec)
         except BaseException:
             self.abort()
             raise
