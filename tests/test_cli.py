@@ -30,6 +30,15 @@ def kiwi(*args, timeout=60):
     (["run", "--port", "emu://lab", "--room", "empty"], "has no walls or fixtures to range against"),
     (["run", "--port", "emu://lab", "--room", "no-such-room", "--cloud", "http://127.0.0.1:9"], "--room no-such-room"),
     (["eval", "--world", "no-such-room"], "--world no-such-room"),
+    (["eval", "--first-seed", "0"], "--first-seed 0 must be within 1-"),
+    (["eval", "--first-seed", "2147483647", "--seeds", "3"], "--first-seed 2147483647 must be within 1-2147483645"),
+    (["run", "--port", "emu://empty", "--cloud", "http://127.0.0.1:9", "--no-avoid"],
+     "--no-avoid: the cloud's roadmap route always avoids"),
+    (["demo", "--world", "no-such-world"], "--world no-such-world"),
+    (["demo", "--world", "empty"], "has no [track]; give --trajectory"),
+    (["demo", "--world", "empty", "--room"], "--room: scenarios/empty.toml has no walls"),
+    (["demo", "--trajectory", "no-such.csv"], "no-such.csv: no such trajectory file"),
+    (["demo", "--speed", "5"], "--speed = 5 m/s must be within"),
 ])
 def test_bad_input_is_one_line_and_a_nonzero_exit(args, expect):
     result = kiwi(*args)

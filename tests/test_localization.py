@@ -225,7 +225,7 @@ def test_the_real_firmware_feeds_the_localizer_as_the_model_does(device, robot, 
     ends = {}
     for room in (load_world(scenario_path("lab")), None):
         outcome = run(RunSpec(robot, cfg, device.url("lab", seed=1, slip_fraction=0.03, gain=0.6),
-                              reference=SCENARIOS["line"](), timeout_s=2.0, room=room))
+                              reference=SCENARIOS["line"](), timeout_s=2.0, room=room, avoid=False))
         record = outcome.record
         ends[room is not None] = summarize(record, outcome.reference.duration_s)["final_error_cm"]
         if room is not None:

@@ -153,7 +153,7 @@ def test_with_the_fitted_zero_the_heading_is_nearer_the_truth(controller):
         errors = []
         for seed in (1, 2, 3, 4, 5, 6):
             record = run(RunSpec(ROBOT, cfg, "emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": 0.5}),
-                                 reference=tr.line(1.5, 0.3, 0.5), controller=controller)).record
+                                 reference=tr.line(1.5, 0.3, 0.5), controller=controller, avoid=False)).record
             rows = [r for r in record.rows if r["t_s"] > 1.0]
             errors.append(sum(r["heading_rad"] - r["true_heading_rad"] for r in rows) / len(rows))
         return math.sqrt(sum(e * e for e in errors) / len(errors))
@@ -176,7 +176,7 @@ def test_on_the_emulator_the_zero_is_found_within_a_fraction_of_a_count(noise):
     found_errors, first_errors = [], []
     for seed in (1, 2, 3, 4):
         outcome = run(RunSpec(ROBOT, CFG, "emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": noise}),
-                              reference=tr.line(1.0, 0.3, 0.5)))
+                              reference=tr.line(1.0, 0.3, 0.5), avoid=False))
         record = outcome.record
         ideal = [p - 0.5 for p in outcome.emulator._encoder_phase]  # noqa: SLF001 - the truth, for the comparison only
         found_errors += [z - i for z, i in zip(record.encoder_zero_counts, ideal)]

@@ -8,6 +8,8 @@ from pathlib import Path
 from host.commands import CliError
 from host.commands.common import load_world_option
 
+MAX_SEED = 2**31 - 1  # the emulator's seed is any non-negative int; kept within what every RNG takes
+
 
 def add_parser(subparsers):
     from host.eval.cases import CONTROLLERS, DISTURBANCES, SCENARIOS
@@ -25,7 +27,9 @@ def add_parser(subparsers):
     parser.add_argument("--world", default="lab",
                         help="the emulator's world: lab (default; a walled room: the pose is odometry corrected by "
                              "sonar echoes off its walls), empty (open floor: odometry alone), or a scenario file")
-    parser.add_argument("--seeds", type=int, default=3, help="runs per case, seeds 1..N (default 3)")
+    parser.add_argument("--seeds", type=int, default=3, help="runs per case (default 3): seeds --first-seed onwards")
+    parser.add_argument("--first-seed", type=int, default=1, metavar="N",
+                        help=f"the first seed (default 1): seeds N..N+SEEDS-1, N within 1-{MAX_SEED}")
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
     parser.add_argument("--out", default="out/eval", help="directory for the plots and eval.json")
     parser.add_argument("--controller-config", default=None, metavar="FILE", help="default config/controller.toml")
@@ -52,10 +56,10 @@ def _job(args):
     from host.robot import load_robot
 
     warnings.filterwarnings("ignore")
-    controller, scenario, disturbance, seed, robot_path, cfg_path, gains, world = args
+    controller, scenario, disturbance, seed, robot_path, cfg_path, gains, world, first = args
     metrics, record, _ = run_case(controller, scenario, disturbance, load_robot(robot_path),
                                   load_controller_config(cfg_path), seed, gains, world=world)
-    return metrics, (record if seed == 1 else None)
+    return metrics, (record if first else None)
 
 
 def run(args) -> int:
@@ -73,13 +77,17 @@ def run(args) -> int:
     disturbances = _pick(args.disturbances, list(DISTURBANCES), "disturbance")
     if not 1 <= args.seeds <= 50 or not 1 <= args.jobs <= 16:
         raise CliError("--seeds must be 1-50 and --jobs 1-16")
+    if not 1 <= args.first_seed <= MAX_SEED - args.seeds + 1:
+        raise CliError(f"--first-seed {args.first_seed} must be within 1-{MAX_SEED - args.seeds + 1} "
+                       f"(with --seeds {args.seeds})")
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
     robot = load_robot(args.robot)
     cfg = load_controller_config(args.controller_config)
     load_world_option("--world", args.world)  # checked before any run starts
     world = args.world
     gains = synthesize(robot, cfg)[0] if "pdc" in controllers else None  # the LMIs once, not per run
-    jobs = [(c, s, d, seed, args.robot, args.controller_config, gains, world)
-            for s in scenarios for d in disturbances for c in controllers for seed in range(1, args.seeds + 1)]
+    jobs = [(c, s, d, seed, args.robot, args.controller_config, gains, world, seed == seeds[0])
+            for s in scenarios for d in disturbances for c in controllers for seed in seeds]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results, records = [], {}
@@ -96,7 +104,8 @@ def run(args) -> int:
     print(format_table(rows))
     where = (f"in {world}, localized against its walls" if world_map(world) is not None
              else f"in {world}, by odometry alone (no walls)")
-    print(f"\n{where}; mean of seeds 1-{args.seeds}; cross-track error is the distance of the ground-truth position from the "
+    which = f"mean of seeds {seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else f"seed {seeds[0]}"
+    print(f"\n{where}; {which}; cross-track error is the distance of the ground-truth position from the "
           "reference path; time is when the robot settled within 3 cm of the end (or the run's length).")
     print("\nFAPC against the best baseline (RMS cross-track):")
     for line in ratio_lines(rows, [d for d in disturbances if d.startswith(("combined", "no-slip"))] or disturbances):

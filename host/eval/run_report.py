@@ -13,10 +13,15 @@ from host.eval.metrics import arrival_s, track_progress, true_positions
 FOLLOWED_WITHIN_M = 0.02  # a sample outside the detours "follows the track" within this of it
 
 
-def rows_at_rejoins(rows, events) -> list[dict]:
-    """The sample at each of the planner's rejoins (its events are on the reference's clock)."""
+def row_at(rows, ref_t_s: float) -> dict:
+    """The sample at a planner event's time (its events are on the reference's clock)."""
     times = [r["ref_t_s"] for r in rows]
-    return [rows[min(bisect.bisect_left(times, e.t_s), len(rows) - 1)] for e in events if e.kind == "rejoined"]
+    return rows[min(bisect.bisect_left(times, ref_t_s), len(rows) - 1)]
+
+
+def rows_at_rejoins(rows, events) -> list[dict]:
+    """The sample at each of the planner's rejoins."""
+    return [row_at(rows, e.t_s) for e in events if e.kind == "rejoined"]
 
 
 def detour_spans(events) -> list[tuple[float, float]]:
@@ -35,20 +40,19 @@ def detour_spans(events) -> list[tuple[float, float]]:
 
 def _detours(rows, events, off_m) -> list[dict]:
     """Each detour as planned (its obstacle, side, offset, how often widened or chained) and its
-    rejoin: when, and the robot's distance from the track there."""
+    rejoin: when (the run's clock, as arrival_s), and the robot's distance from the track there."""
     index = {id(r): i for i, r in enumerate(rows)}
-    rejoin_rows = iter(rows_at_rejoins(rows, events))
     detours, open_one = [], None
     for e in events:
         if e.kind == "detour":
-            open_one = dict(t_s=round(e.t_s, 3), obstacle_xyr_m=list(e.detail["obstacle"]), side=e.detail["side"],
+            open_one = dict(t_s=round(row_at(rows, e.t_s)["t_s"], 3), obstacle_xyr_m=list(e.detail["obstacle"]), side=e.detail["side"],
                             lateral_offset_m=e.detail["lateral_offset_m"], widened=0, chained=0, rejoin=None)
             detours.append(open_one)
         elif e.kind in ("widen", "chain") and open_one is not None:
             open_one["widened" if e.kind == "widen" else "chained"] += 1
             open_one["lateral_offset_m"] = e.detail["lateral_offset_m"]
         elif e.kind == "rejoined":
-            row = next(rejoin_rows)
+            row = row_at(rows, e.t_s)
             if open_one is not None:
                 open_one["rejoin"] = dict(t_s=round(e.t_s, 3), error_cm=round(100 * off_m[index[id(row)]], 2))
             open_one = None
@@ -75,7 +79,7 @@ def run_report(record, planner, emulator) -> dict:
         min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator is not None else None,
         avoidance=planner is not None,
         detours=_detours(rows, events, off),
-        safe_stop=dict(reason=planner.stopped, t_s=round(stop.t_s, 3), x_m=round(stop.detail["x_m"], 3),
+        safe_stop=dict(reason=planner.stopped, t_s=round(row_at(rows, stop.t_s)["t_s"], 3), x_m=round(stop.detail["x_m"], 3),
                        y_m=round(stop.detail["y_m"], 3)) if planner is not None and planner.stopped and stop else None,
         followed_within_2cm_fraction=round(sum(d <= FOLLOWED_WITHIN_M for d in outside) / len(outside), 4)
         if outside else None,
