@@ -131,3 +131,14 @@ def test_eval_starts_at_the_first_seed(tmp_path):
     assert "mean of seeds 7-8" in result.stdout
     seeds = [r["seed"] for r in json.loads((tmp_path / "eval.json").read_text())["results"]]
     assert sorted(seeds) == [7, 8]
+
+
+def test_the_cloud_trajectory_route_avoids_too(files):
+    """--cloud with --route trajectory follows the track as without a cloud, sonar avoidance included
+    (the cloud here is dead: nothing of this route waits on it)."""
+    result = kiwi("run", "--port", f"emu://{files / 'one.toml'}?seed=1", "--cloud", "http://127.0.0.1:9",
+                  "--route", "trajectory", "--no-pace", "--json")
+    assert result.returncode == 0, result.stderr
+    out = json.loads(result.stdout)
+    assert out["cloud"]["route"] == "trajectory" and out["cloud"]["detours"] == 1
+    assert out["avoidance"] and out["collisions"] == 0 and out["arrived"]

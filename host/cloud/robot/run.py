@@ -174,9 +174,10 @@ class CloudRobotRun:
         info, client, fetch, stream, controller = self.info, self.client, self.fetch, self.stream, self.controller
         planner = session.planner
         if planner is not None:
-            info.update(echo_points=len(planner.hits), known_echoes=planner.known_echoes,
-                        reported_points=planner.reported, detours=sum(e.kind == "detour" for e in planner.events),
-                        stopped=planner.stopped, repairs=planner.repairs,
+            info.update(echo_points=len(planner.hits), detours=sum(e.kind == "detour" for e in planner.events),
+                        stopped=planner.stopped)
+        if hasattr(planner, "repairs"):  # the roadmap's CloudRoute; the trajectory route's planner has no cloud part
+            info.update(known_echoes=planner.known_echoes, reported_points=planner.reported, repairs=planner.repairs,
                         repair_ms=[round(v, 1) for v in planner.repair_ms])
         if client is not None:
             # The motors are stopped: the echoes still queued get a moment (bounded) to reach the service.
