@@ -34,6 +34,8 @@ def kiwi(*args, timeout=60):
     (["eval", "--first-seed", "2147483647", "--seeds", "3"], "--first-seed 2147483647 must be within 1-2147483645"),
     (["run", "--port", "emu://empty", "--cloud", "http://127.0.0.1:9", "--no-avoid"],
      "--no-avoid: the cloud's roadmap route always avoids"),
+    (["run", "--port", "emu://two_obstacles", "--trajectory", "no-such.csv", "--no-avoid"],
+     "no-such.csv: no such trajectory file"),
     (["demo", "--world", "no-such-world"], "--world no-such-world"),
     (["demo", "--world", "empty"], "has no [track]; give --trajectory"),
     (["demo", "--world", "empty", "--room"], "--room: scenarios/empty.toml has no walls"),

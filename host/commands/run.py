@@ -86,18 +86,19 @@ def run(args) -> int:
                              route_to=args.trajectory if args.route == "roadmap" else None)
     room = _room(args.room)
     check_link_options(args, robot)
+    if args.no_avoid and cloud is not None and args.route == "roadmap":
+        raise CliError("--no-avoid: the cloud's roadmap route always avoids with the sonars; use --route trajectory")
+    known = _known_map_track(args, robot, speed, room) if cloud is None or args.route == "trajectory" else None
     try:
         log = RunLog(args.log)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    if args.no_avoid and cloud is not None and args.route == "roadmap":
-        raise CliError("--no-avoid: the cloud's roadmap route always avoids with the sonars; use --route trajectory")
     avoid = False if args.no_avoid else None
     if args.no_avoid:
         print("kiwi run: avoidance off (--no-avoid): the robot will not leave the track for an obstacle",
               file=sys.stderr)
-    if cloud is None or args.route == "trajectory":
-        _warn_if_blocked(args, robot, speed, room, not args.no_avoid)
+    if known is not None:
+        warn_blocked("run", *known, robot.body.radius_m, known[0].name, not args.no_avoid)
     progress = Progress(0.0, f"run {args.controller}" + (" (cloud)" if cloud else ""))
     spec = RunSpec(robot, cfg, args.port, reference=args.trajectory or "line", speed_m_s=speed,
                    controller=args.controller, baud=args.baud, timeout_s=args.timeout, room=room, cloud=cloud,
@@ -123,9 +124,12 @@ def run(args) -> int:
     if args.plot:
         from host.plot import plot_run
 
-        plot_run(args.plot, record, outcome.planner, emulator.world if emulator else None, robot.body.radius_m,
-                 f"kiwi run: {args.controller} on {reference.name}"
-                 + ("" if outcome.planner is not None else ", without avoidance"))
+        try:
+            plot_run(args.plot, record, outcome.planner, emulator.world if emulator else None, robot.body.radius_m,
+                     f"kiwi run: {args.controller} on {reference.name}"
+                     + ("" if outcome.planner is not None else ", without avoidance"))
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
     if args.json:
         print(json.dumps(result, default=str))
     else:
@@ -139,9 +143,9 @@ def run(args) -> int:
     return finish("run", report, args.json)
 
 
-def _warn_if_blocked(args, robot, speed, room, avoiding: bool) -> None:
-    """On a known map (--room, or the emu:// port's world), one line if the track runs into one of
-    its obstacles, placed where the robot will start."""
+def _known_map_track(args, robot, speed, room):
+    """(the known map, the track placed where the robot will start) with --room or an emu:// port's
+    world, else None; the trajectory is loaded here, so that a bad file is named before the run."""
     from host.control.session import placed
     from host.planner.references import as_trajectory
 
@@ -155,13 +159,13 @@ def _warn_if_blocked(args, robot, speed, room, avoiding: bool) -> None:
             world = load_world(scenario_path(name))
         except (WorldError, OSError):
             world = None  # the link names a bad world when it opens
+    trajectory = as_trajectory(args.trajectory or "line", speed, robot)
     start = world if world is not None else room
     known = room if room is not None else world
-    if known is None or start is None:
-        return
-    trajectory = as_trajectory(args.trajectory or "line", speed, robot)
+    if known is None:
+        return None
     origin = (start.start.x_m, start.start.y_m, start.start.heading_rad)
-    warn_blocked("run", known, placed(trajectory, origin)[1], robot.body.radius_m, known.name, avoiding)
+    return known, placed(trajectory, origin)[1]
 
 
 def _room(name):

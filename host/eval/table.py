@@ -69,6 +69,8 @@ def plot_paths(out_dir: Path, records: dict, title: str) -> Path:
                 first = False
             ax.plot([r["true_x_m"] for r in rec.rows], [r["true_y_m"] for r in rec.rows], lw=1.2, label=controller)
         ax.set_title(scenario)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
     axes[0][0].legend(fontsize=8)
