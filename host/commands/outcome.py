@@ -38,8 +38,10 @@ def report_lines(report) -> list[str]:
     followed = report["followed_within_2cm_fraction"]
     text = (f"  within 2 cm of the track outside the detours: {100 * followed:.1f} % of the samples"
             if followed is not None else "  no sample outside a detour")
-    if report["collisions"] is not None:
+    if report["min_clearance_cm"] is not None:
         text += f"; minimum clearance {report['min_clearance_cm']:.1f} cm, {report['collisions']} collisions"
+    elif report["collisions"] is not None:
+        text += "; nothing in the world to touch"
     lines.append(text)
     return lines
 

@@ -76,7 +76,9 @@ def run_report(record, planner, emulator) -> dict:
         end_error_cm=round(100 * math.dist(positions[-1], end), 2), stopped_by=record.stopped_by,
         collisions=emulator.collisions if emulator is not None else None,
         # Every physics step's, as the contacts are counted (the samples' may miss a touch between them).
-        min_clearance_cm=round(100 * emulator.min_clearance_m, 2) if emulator is not None else None,
+        # None where there is nothing to touch (open floor) or no emulator to know it.
+        min_clearance_cm=round(100 * emulator.min_clearance_m, 2)
+        if emulator is not None and math.isfinite(emulator.min_clearance_m) else None,
         avoidance=planner is not None,
         detours=_detours(rows, events, off),
         safe_stop=dict(reason=planner.stopped, t_s=round(row_at(rows, stop.t_s)["t_s"], 3), x_m=round(stop.detail["x_m"], 3),
