@@ -35,8 +35,8 @@ def test_an_arrival_is_where_the_run_ends():
     path = [(0.0, 0.0), (1.0, 0.0)]
     positions = [(0.5, 0.0), (0.99, 0.0), (1.05, 0.0), (0.98, 0.0), (0.99, 0.0)]  # in, out by 5 cm, in again
     along, _ = track_progress(path, positions)
-    assert arrival_s([0, 1, 2, 3, 4], positions, along, path) == 3
-    assert arrival_s([0, 1, 2], positions[:3], along[:3], path) is None
+    assert arrival_s([0, 1, 2, 3, 4], positions, along, path) == 1  # when it first got there
+    assert arrival_s([0, 1, 2], positions[:3], along[:3], path) is None  # it did not stay
 
 
 def _record(path, xs):

@@ -7,8 +7,8 @@ import math
 import numpy as np
 
 # An arrival: the robot's true position (ground truth on the emulator; the estimate on hardware)
-# this near the track's end, having followed the track that far, and staying there to the end of
-# the run. The paper's run is judged so.
+# this near the track's end, having followed the track that far, and there still when the run
+# ends; its time is when it first got there. The paper's run is judged so.
 ARRIVE_WITHIN_M = 0.03
 # Progress along the track is the nearest point within this stretch of track around the last
 # one (back, ahead): never the other branch where a closed or self-crossing track passes near itself.
@@ -65,19 +65,18 @@ def track_progress(path_xy, positions_xy) -> tuple[list[float], list[float]]:
 
 
 def arrival_s(times_s, positions_xy, along_m, path_xy, not_before_s: float = -math.inf) -> float | None:
-    """When the robot arrived: the first sample (from not_before_s on) from which it stayed within
-    ARRIVE_WITHIN_M of the track's end, having followed the track to it, to the end of the run;
-    None if it did not end there."""
+    """When the robot arrived: the first sample (from not_before_s on) within ARRIVE_WITHIN_M of
+    the track's end, having followed the track to it; None unless the run also ends there (a
+    robot that reaches the end and drifts away from it has not arrived)."""
     end = path_xy[-1]
     length = sum(math.dist(a, b) for a, b in zip(path_xy, path_xy[1:]))
-    arrived = None
-    for t, pos, s in zip(times_s, positions_xy, along_m):
-        there = s >= length - 2 * ARRIVE_WITHIN_M and math.dist(pos, end) <= ARRIVE_WITHIN_M
-        if not there:
-            arrived = None
-        elif arrived is None and t >= not_before_s:
-            arrived = t
-    return arrived
+
+    def there(pos, s) -> bool:
+        return s >= length - 2 * ARRIVE_WITHIN_M and math.dist(pos, end) <= ARRIVE_WITHIN_M
+
+    if not positions_xy or not there(positions_xy[-1], along_m[-1]):
+        return None
+    return next((t for t, pos, s in zip(times_s, positions_xy, along_m) if t >= not_before_s and there(pos, s)), None)
 
 
 def summarize(record, reference_duration_s: float) -> dict:
