@@ -1,4 +1,4 @@
-"""Path plots with matplotlib (headless): commanded, odometry and ground-truth paths, the world, a run with avoidance."""
+"""Path plots with matplotlib (headless): commanded, odometry and ground-truth paths, the world, a run's account."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,4 @@
-"""The one arrival (host/eval/metrics.py), a run's account (host/eval/run_report.py), the track check (host/run/track_check.py)."""
+"""The one arrival (host/eval/metrics.py), a run's account (run_report.py), the track check (host/run/track_check.py)."""
 import math
 from types import SimpleNamespace
 

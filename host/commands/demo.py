@@ -1,4 +1,4 @@
-"""`kiwi demo`: one run on the emulator with FAPC and avoidance, the paper's two-obstacle experiment (Fig. 8) by default."""
+"""`kiwi demo`: a run on the emulator with FAPC and avoidance, the paper's two-obstacle experiment (Fig. 8) by default."""
 from __future__ import annotations
 
 import json

@@ -1,4 +1,4 @@
-"""What `kiwi run` and `kiwi demo` say of a run's truth: its lines, the contact's last line and exit code, the track warning."""
+"""What `kiwi run` and `kiwi demo` say of a run's truth: its lines, the contact's last line and code, the track warning."""
 from __future__ import annotations
 
 import sys
@@ -26,7 +26,8 @@ def report_lines(report) -> list[str]:
         if rejoins:
             text += ", rejoined " + ", ".join(f"{e:.2f}" for e in rejoins) + " cm from the track"
         stop = report["safe_stop"]
-        text += f"; safe stop at ({stop['x_m']:.2f}, {stop['y_m']:.2f}) m: {stop['reason']}" if stop else "; no safe stop"
+        text += (f"; safe stop at ({stop['x_m']:.2f}, {stop['y_m']:.2f}) m: {stop['reason']}" if stop
+                 else "; no safe stop")
         lines.append(text)
     if report["arrived"]:
         lines.append(f"  arrived at {report['arrival_s']:.2f} s, {report['end_error_cm']:.2f} cm from the end "

@@ -45,7 +45,8 @@ def _detours(rows, events, off_m) -> list[dict]:
     detours, open_one = [], None
     for e in events:
         if e.kind == "detour":
-            open_one = dict(t_s=round(row_at(rows, e.t_s)["t_s"], 3), obstacle_xyr_m=list(e.detail["obstacle"]), side=e.detail["side"],
+            open_one = dict(t_s=round(row_at(rows, e.t_s)["t_s"], 3), obstacle_xyr_m=list(e.detail["obstacle"]),
+                            side=e.detail["side"],
                             lateral_offset_m=e.detail["lateral_offset_m"], widened=0, chained=0, rejoin=None)
             detours.append(open_one)
         elif e.kind in ("widen", "chain") and open_one is not None:
@@ -71,7 +72,12 @@ def run_report(record, planner, emulator) -> dict:
     outside = [d for r, d in zip(rows, off)
                if not any(a <= r.get("ref_t_s", -math.inf) < b for a, b in spans)]
     stop = next((e for e in reversed(events) if e.kind == "stop"), None)
-    report = dict(
+    safe_stop = None
+    if planner is not None and planner.stopped and stop is not None:
+        safe_stop = dict(reason=planner.stopped, t_s=round(row_at(rows, stop.t_s)["t_s"], 3),
+                         x_m=round(stop.detail["x_m"], 3), y_m=round(stop.detail["y_m"], 3))
+    length = sum(math.dist(a, b) for a, b in zip(path, path[1:]))
+    return dict(
         source=source, arrived=arrival is not None, arrival_s=arrival,
         end_error_cm=round(100 * math.dist(positions[-1], end), 2), stopped_by=record.stopped_by,
         collisions=emulator.collisions if emulator is not None else None,
@@ -81,10 +87,8 @@ def run_report(record, planner, emulator) -> dict:
         if emulator is not None and math.isfinite(emulator.min_clearance_m) else None,
         avoidance=planner is not None,
         detours=_detours(rows, events, off),
-        safe_stop=dict(reason=planner.stopped, t_s=round(row_at(rows, stop.t_s)["t_s"], 3), x_m=round(stop.detail["x_m"], 3),
-                       y_m=round(stop.detail["y_m"], 3)) if planner is not None and planner.stopped and stop else None,
+        safe_stop=safe_stop,
         followed_within_2cm_fraction=round(sum(d <= FOLLOWED_WITHIN_M for d in outside) / len(outside), 4)
         if outside else None,
-        track_followed_m=round(along[-1], 3), track_length_m=round(sum(math.dist(a, b) for a, b in zip(path, path[1:])), 3),
+        track_followed_m=round(along[-1], 3), track_length_m=round(length, 3),
     )
-    return report
