@@ -79,8 +79,10 @@ def adaptation(directory: Path) -> None:
     with ServiceProcess() as service:
         for label, trajectory, speed, gain in cases:
             for mode in ("robot", "cloud"):
+                # The adaptation alone, on open floor: without the avoidance's weave of the heading.
                 out = kiwi_json("run", "--port", f"emu://empty?gain={gain}&seed=1", "--trajectory", trajectory,
-                                "--speed", speed, "--route", "trajectory", "--cloud", service.url, "--adapt", mode)
+                                "--speed", speed, "--route", "trajectory", "--cloud", service.url, "--adapt", mode,
+                                "--no-avoid")
                 eff, loop = out["cloud"]["effective_b"], out["cloud"]["loop"]
                 history = eff.get("cloud_history") or []
                 within = next((t for t, _, r in history if all(abs(x - gain) <= 0.15 * gain for x in r)), None)
