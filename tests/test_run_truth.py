@@ -40,7 +40,14 @@ def files(tmp_path_factory):
 def avoided(request, files):
     trajectory = request.param if request.param == "line" else str(files / request.param)
     result = kiwi("run", "--port", f"emu://{files / 'one.toml'}?seed=1", "--trajectory", trajectory, "--json")
-    return result, json.loads(result.stdout)
+    return result, strict_json(result.stdout)
+
+
+def strict_json(text):
+    """JSON as the standard has it: no NaN or Infinity."""
+    def refuse(name):
+        raise ValueError(f"{name} in the JSON")
+    return json.loads(text, parse_constant=refuse)
 
 
 def test_run_avoids_by_default_on_a_built_in_and_a_drawn_track(avoided):
@@ -99,7 +106,7 @@ def test_a_clear_track_gets_no_warning():
     result = kiwi("run", "--port", "emu://two_obstacles?seed=1", "--trajectory", "ellipse", "--speed", "0.5",
                   "--json")
     assert "warning" not in result.stderr, result.stderr
-    out = json.loads(result.stdout)
+    out = strict_json(result.stdout)
     # The closed track ends where it starts: an arrival is only counted after going round it.
     assert out["arrived"] and out["arrival_s"] > 5.0 and out["collisions"] == 0
 
