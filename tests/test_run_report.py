@@ -40,7 +40,8 @@ def test_an_arrival_is_where_the_run_ends():
 
 
 def _record(path, xs):
-    rows = [dict(t_s=0.1 * i, ref_t_s=0.1 * i, x_m=x, y_m=y, true_x_m=x, true_y_m=y) for i, (x, y) in enumerate(xs)]
+    # The reference's clock runs at 0.8 of the run's (a wheel at its limit): the report speaks the run's.
+    rows = [dict(t_s=0.1 * i, ref_t_s=0.08 * i, x_m=x, y_m=y, true_x_m=x, true_y_m=y) for i, (x, y) in enumerate(xs)]
     return SimpleNamespace(rows=rows, path=path, stopped_by="done")
 
 
@@ -49,33 +50,35 @@ def test_the_account_of_a_detour_its_rejoin_and_the_tracking_outside_it():
     # On the track, out to 0.5 m round an obstacle (samples 5-14), back 1 cm off, then at the end.
     xs = [(0.1 * i, 0.0) for i in range(5)] + [(0.5 + 0.1 * i, 0.5) for i in range(10)] + \
          [(1.5 + 0.1 * i, 0.01) for i in range(5)] + [(2.0, 0.0)] * 3
-    events = [AvoidanceEvent(0.5, "detour", dict(obstacle=(1.0, 0.0, 0.2), side="left", lateral_offset_m=0.5,
+    events = [AvoidanceEvent(0.4, "detour", dict(obstacle=(1.0, 0.0, 0.2), side="left", lateral_offset_m=0.5,
                                                   along_axis_m=0.6)),
-              AvoidanceEvent(0.6, "widen", dict(obstacle=(1.0, 0.0, 0.25), side="left", lateral_offset_m=0.55,
+              AvoidanceEvent(0.48, "widen", dict(obstacle=(1.0, 0.0, 0.25), side="left", lateral_offset_m=0.55,
                                                  along_axis_m=0.6)),
-              AvoidanceEvent(1.5, "rejoined", dict(x_m=1.5, y_m=0.01))]
+              AvoidanceEvent(1.2, "rejoined", dict(x_m=1.5, y_m=0.01))]
     planner = SimpleNamespace(events=events, stopped=None)
     emulator = SimpleNamespace(collisions=0, min_clearance_m=0.12)
     report = run_report(_record(path, xs), planner, emulator)
-    assert detour_spans(events) == [(0.5, 1.5)]
+    assert detour_spans(events) == [(0.4, 1.2)]
     (detour,) = report["detours"]
+    assert detour["t_s"] == pytest.approx(0.5)
     assert detour["widened"] == 1 and detour["lateral_offset_m"] == 0.55 and detour["side"] == "left"
-    assert detour["rejoin"] == dict(t_s=1.5, error_cm=1.0)
+    assert detour["rejoin"] == dict(t_s=pytest.approx(1.5), error_cm=1.0)
     assert report["followed_within_2cm_fraction"] == 1.0  # the detour's samples do not count
     assert report["arrived"] and report["arrival_s"] == pytest.approx(2.0) and report["end_error_cm"] == 0.0
     assert report["min_clearance_cm"] == 12.0 and report["safe_stop"] is None
 
 
 def test_a_detour_never_rejoined_spans_to_the_end_and_the_stop_is_reported():
-    events = [AvoidanceEvent(1.0, "detour", dict(obstacle=(1.0, 0.0, 0.2), side="right", lateral_offset_m=0.5,
+    events = [AvoidanceEvent(0.8, "detour", dict(obstacle=(1.0, 0.0, 0.2), side="right", lateral_offset_m=0.5,
                                                   along_axis_m=0.6)),
-              AvoidanceEvent(1.2, "stop", dict(reason="detour blocked", x_m=0.9, y_m=-0.3))]
+              AvoidanceEvent(0.96, "stop", dict(reason="detour blocked", x_m=0.9, y_m=-0.3))]
     planner = SimpleNamespace(events=events, stopped="detour blocked")
     xs = [(0.1 * i, 0.0) for i in range(10)] + [(0.9, -0.3)] * 5
     report = run_report(_record([(0.0, 0.0), (2.0, 0.0)], xs), planner, None)
-    assert detour_spans(events) == [(1.0, math.inf)]
+    assert detour_spans(events) == [(0.8, math.inf)]
     assert report["detours"][0]["rejoin"] is None and not report["arrived"]
     assert report["safe_stop"]["reason"] == "detour blocked" and report["collisions"] is None
+    assert report["safe_stop"]["t_s"] == pytest.approx(1.2)
     assert report["source"] == "ground truth" and report["track_followed_m"] == pytest.approx(0.9, abs=0.01)
 
 

@@ -44,18 +44,20 @@ def _detours(rows, events, off_m) -> list[dict]:
     index = {id(r): i for i, r in enumerate(rows)}
     detours, open_one = [], None
     for e in events:
+        detail = e.detail or {}
         if e.kind == "detour":
-            open_one = dict(t_s=round(row_at(rows, e.t_s)["t_s"], 3), obstacle_xyr_m=list(e.detail["obstacle"]),
-                            side=e.detail["side"],
-                            lateral_offset_m=e.detail["lateral_offset_m"], widened=0, chained=0, rejoin=None)
+            obstacle = detail.get("obstacle")
+            open_one = dict(t_s=round(row_at(rows, e.t_s)["t_s"], 3),
+                            obstacle_xyr_m=list(obstacle) if obstacle is not None else None, side=detail.get("side"),
+                            lateral_offset_m=detail.get("lateral_offset_m"), widened=0, chained=0, rejoin=None)
             detours.append(open_one)
         elif e.kind in ("widen", "chain") and open_one is not None:
             open_one["widened" if e.kind == "widen" else "chained"] += 1
-            open_one["lateral_offset_m"] = e.detail["lateral_offset_m"]
+            open_one["lateral_offset_m"] = detail.get("lateral_offset_m", open_one["lateral_offset_m"])
         elif e.kind == "rejoined":
             row = row_at(rows, e.t_s)
             if open_one is not None:
-                open_one["rejoin"] = dict(t_s=round(e.t_s, 3), error_cm=round(100 * off_m[index[id(row)]], 2))
+                open_one["rejoin"] = dict(t_s=round(row["t_s"], 3), error_cm=round(100 * off_m[index[id(row)]], 2))
             open_one = None
     return detours
 
