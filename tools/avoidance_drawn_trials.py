@@ -115,12 +115,14 @@ def main(argv=None):
         results = list(pool.imap(_run_one, tasks, chunksize=1))
     wall_s = time.perf_counter() - started
     cycles = [us for r in results for us in r.pop("planner_us")]
+    cpu = [us for r in results for us in r.pop("planner_cpu_us")]
     summaries = {s.name: _print_set(s, [r for r in results if r["set"] == s.name]) for s in args.sets}
     contacts = sum(r["collisions"] > 0 for r in results)
     print(f"\nall sets: {len(results)} runs, {contacts} with contact, {wall_s:.0f} s with {args.jobs} jobs "
           f"({wall_s * args.jobs / len(results):.1f} s of a process per run)")
-    print(f"planner per cycle (wall clock, {len(cycles)} cycles): median {statistics.median(cycles):.0f} us, "
-          f"99.9th percentile {quantile(cycles, 0.999):.0f} us, max {max(cycles):.0f} us "
+    print(f"planner per cycle, {len(cycles)} cycles: wall clock median {statistics.median(cycles):.0f} us, "
+          f"99.9th percentile {quantile(cycles, 0.999):.0f} us, max {max(cycles):.0f} us; thread cpu median "
+          f"{statistics.median(cpu):.0f} us, 99.9th percentile {quantile(cpu, 0.999):.0f} us, max {max(cpu):.0f} us "
           "(targets <= 100 us and <= 1 ms alone on the machine: tools/bench_planning.py)")
     graded = sorted(((verdict(r), r) for r in results), key=lambda x: -x[0][0])
     worst = [r for (score, _), r in graded if score > 0][: args.worst]
@@ -137,7 +139,9 @@ def main(argv=None):
         path.write_text(json.dumps(dict(args=dict(trials=args.trials, first=args.first, speed_m_s=args.speed,
                                                   sets=[s.name for s in args.sets]),
                                         planner_us=dict(cycles=len(cycles), median=statistics.median(cycles),
-                                                        p999=quantile(cycles, 0.999), max=max(cycles)),
+                                                        p999=quantile(cycles, 0.999), max=max(cycles),
+                                                        cpu_median=statistics.median(cpu),
+                                                        cpu_p999=quantile(cpu, 0.999), cpu_max=max(cpu)),
                                         sets=summaries, runs=results, wall_s=wall_s), indent=1,
                                    default=lambda o: o.item() if hasattr(o, "item") else str(o)))
         print(f"wrote {path}")

@@ -2,7 +2,10 @@
 from __future__ import annotations
 
 import statistics
+import time
 from dataclasses import dataclass
+
+from host.planner.avoidance import AvoidancePlanner
 
 from host.eval.drawn_runs import REJOIN_GOOD_M
 from host.eval.way_past import GROWTH_M
@@ -28,6 +31,21 @@ ARRIVE_SHARE = {False: 0.95, True: 0.90}  # by disturbed
 REJOIN_SHARE = {False: 0.95, True: 0.90}  # by disturbed; the disturbed target is the room's (localized)
 
 
+class CpuTimedPlanner(AvoidancePlanner):
+    """The planner with each update's thread CPU time kept (the wall clock's also counts the machine's other work)."""
+
+    def __init__(self, *args):
+        super().__init__(*args)
+        self.cpu_us: list[float] = []
+
+    def update(self, *args):
+        start = time.thread_time_ns()
+        try:
+            return super().update(*args)
+        finally:
+            self.cpu_us.append((time.thread_time_ns() - start) / 1e3)
+
+
 def trial(trial_set: TrialSet, seed: int, directory, robot, cfg, speed_m_s: float, reach_m: float,
           planner_class=None, keep_record: bool = False) -> dict:
     """One seeded world of a set: its oracle's answer and the run's truth."""
@@ -38,7 +56,8 @@ def trial(trial_set: TrialSet, seed: int, directory, robot, cfg, speed_m_s: floa
     world = drawn_world(directory, seed, trial_set.room, robot, speed_m_s)
     way = way_past(world.track, world.circles, robot.body.radius_m + GROWTH_M, reach_m,
                    bounds=world.bounds if trial_set.room else None)
-    result = drawn_run(world, trial_set.disturbance, seed, robot, cfg, speed_m_s, planner_class, keep_record)
+    result = drawn_run(world, trial_set.disturbance, seed, robot, cfg, speed_m_s, planner_class or CpuTimedPlanner,
+                       keep_record)
     result.update(set=trial_set.name, seed=seed, kind=world.kind, obstacles=[list(c) for c in world.circles],
                   way_past=way.exists, no_way_reason=way.reason)
     if keep_record:

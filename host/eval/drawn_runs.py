@@ -30,10 +30,12 @@ def _nearest(points: np.ndarray, track: np.ndarray) -> np.ndarray:
     return out
 
 
-def progress_s(points: np.ndarray, track: np.ndarray, s: np.ndarray, start_s: float = 0.0, back_m=0.2,
-               ahead_m=1.5) -> np.ndarray:
-    """Arc length along the track of each point in driving order, searched near the last one's from
-    start_s on (no jump to another branch of a closed or crossing track)."""
+def progress_s(points: np.ndarray, track: np.ndarray, s: np.ndarray, start_s: float = 0.0, back_m=0.1,
+               ahead_m=0.1) -> np.ndarray:
+    """Arc length along the track of each point in driving order, searched within back_m and
+    ahead_m of the last one's, from start_s on: where a closed or crossing track passes near
+    itself, the point's place does not jump to the other branch (a robot's samples are 7.5 mm
+    apart at 0.5 m/s)."""
     step = s[1] - s[0] if len(s) > 1 else 1.0
     back, ahead = int(back_m / step), int(ahead_m / step)
     i, out = int(np.searchsorted(s, start_s)), np.empty(len(points))
@@ -50,9 +52,10 @@ def detour_span(path, track: np.ndarray, s: np.ndarray, s_now: float) -> tuple[f
     off = np.nonzero(_nearest(path, track) > ON_TRACK_M)[0]
     if len(off) == 0:
         return None
-    along = progress_s(path, track, s, start_s=s_now)  # the detour starts where the robot is
+    along = progress_s(path, track, s, start_s=s_now, back_m=0.25, ahead_m=0.25)  # the detour starts where the robot is
     back_on = min(off[-1] + 1, len(path) - 1)
-    return float(min(s_now, along[off[0]])), float(along[back_on])
+    # A robot far off its track (lagging, or pushed about) may see its detour start behind it.
+    return float(min(s_now, along[off].min())), float(max(along[back_on], along[off].max()))
 
 
 def merged(spans):
@@ -129,7 +132,7 @@ def drawn_run(world, disturbance: str, seed: int, robot, cfg, speed_m_s: float, 
                detour_spans_m=[(round(a, 3), round(b, 3)) for a, b in spans],
                skipped_m=skipped_stretches(track, s, true_xy, spans, float(along.max())),
                reached_s_m=float(along.max()), track_length_m=float(s[-1]), duration_s=rows[-1]["t_s"],
-               planner_us=us.tolist())
+               planner_us=us.tolist(), planner_cpu_us=list(getattr(planner, "cpu_us", [])))
     if keep_record:
         out.update(record=record, planner=planner, track=track, true_xy=true_xy)
     return out

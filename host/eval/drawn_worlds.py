@@ -20,7 +20,9 @@ OBSTACLE_COUNT = (1, 3)
 OBSTACLE_RADIUS_M = (0.05, 0.40)
 BESIDE_M = 0.30  # an obstacle beside the stroke leaves at most this gap between them
 ON_STROKE_FRACTION = 0.6  # of the obstacles, this part has the stroke through it; the rest are beside it
-START_CLEARANCE_M = 0.05  # an obstacle's surface is at least the robot's radius and this from the start
+# An obstacle's surface is at least the robot's radius and this from the start, and from the track's
+# end: the robot does not stand in it at the start, and the goal a person draws is free floor.
+START_CLEARANCE_M = 0.05
 ROTATIONS = 24  # headings tried to fit a stroke in the room
 
 
@@ -75,9 +77,10 @@ def _normals(track: np.ndarray) -> np.ndarray:
 
 
 def _obstacles(rng: np.random.Generator, track: np.ndarray, robot_radius_m: float, bounds) -> list[tuple[float, float, float]]:
-    """1-3 circles centred on the stroke (it passes through them) or beside it (a gap of 0-0.3 m)."""
+    """1-3 circles centred on the stroke (it passes through them) or beside it (a gap of 0-0.3 m),
+    clear of the robot at the start and at the end, inside the room."""
     normals = _normals(track)
-    start = track[0]
+    ends = (track[0], track[-1])
     circles = []
     for _ in range(int(rng.integers(OBSTACLE_COUNT[0], OBSTACLE_COUNT[1] + 1))):
         while True:
@@ -87,7 +90,7 @@ def _obstacles(rng: np.random.Generator, track: np.ndarray, robot_radius_m: floa
             offset = rng.uniform(-r, r) if on else rng.choice([-1, 1]) * (r + rng.uniform(0.0, BESIDE_M))
             c = track[i] + offset * normals[i]
             inside = (bounds[0] + r <= c[0] <= bounds[1] - r) and (bounds[2] + r <= c[1] <= bounds[3] - r)
-            if inside and math.dist(c, start) - r >= robot_radius_m + START_CLEARANCE_M:
+            if inside and all(math.dist(c, p) - r >= robot_radius_m + START_CLEARANCE_M for p in ends):
                 circles.append((round(float(c[0]), 3), round(float(c[1]), 3), round(float(r), 3)))
                 break
     return circles
