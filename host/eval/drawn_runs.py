@@ -125,7 +125,7 @@ def drawn_run(world, disturbance: str, seed: int, robot, cfg, speed_m_s: float, 
     rejoins = _nearest(np.array([(r["true_x_m"], r["true_y_m"]) for r in rejoin_rows]).reshape(-1, 2), track)
     end_error = math.dist(true_xy[-1], track[-1])
     us = np.asarray(record.planner_us)
-    out = dict(collisions=outcome.emulator.collisions, clearance_cm=100 * min(r["clearance_m"] for r in rows),
+    out = dict(collisions=outcome.emulator.collisions, clearance_cm=100 * min(outcome.emulator.min_clearance_m, min(r["clearance_m"] for r in rows)),
                arrived=end_error <= ARRIVED_M, end_error_cm=100 * end_error, stopped=planner.stopped,
                rejoin_cm=[round(100 * e, 2) for e in rejoins],
                detours=sum(e.kind in ("detour", "chain") for e in planner.events),
