@@ -77,6 +77,7 @@ def _print_set(trial_set, results):
     print(f"\n{trial_set.name}: {f['runs']} runs, {f['with_way_past']} with a way past; arrived {f['arrived_all']}, "
           f"stopped {f['stopped']} ({f['stopped_with_way_past']} of them with a way past); min clearance "
           f"{f['min_clearance_cm']:.1f} cm; {f['rejoins']} rejoins, 95th percentile {f['rejoin_p95_cm']:.2f} cm; "
+          f"{f['skipped_runs']} runs skipped track ({f['skipped_by_estimate_runs']} by the robot's own estimate); "
           f"median run {f['median_duration_s']:.1f} s")
     for name, t in summary["targets"].items():
         print(f"  {'met ' if t['met'] else 'NOT '} {name}: {t['figure']}")
@@ -100,7 +101,7 @@ def _plot_worst(worst, directory: pathlib.Path, args):
             again = trial(trial_set, r["seed"], pathlib.Path(tmp), robot, cfg, args.speed,
                           args.reach if args.reach is not None else detour_reach_m(cfg), keep_record=True)
             out = directory / f"{r['set'].replace('/', '-')}-seed{r['seed']}.png"
-            plot_paths(out, {"commanded": [tuple(p) for p in again["track"]],
+            plot_paths(out, {"drawn track": [tuple(p) for p in again["track"]],
                              "ground truth": [tuple(p) for p in again["true_xy"]]},
                        f"{r['set']} seed {r['seed']} ({r['kind']}): {verdict(again)[1][:70]}",
                        world=again["world"].world(), robot_radius_m=robot.body.radius_m)
@@ -112,7 +113,11 @@ def main(argv=None):
     tasks = [(s.name, seed) for s in args.sets for seed in range(args.first, args.first + args.trials)]
     started = time.perf_counter()
     with multiprocessing.Pool(args.jobs, _init_worker, (args.speed, args.reach)) as pool:
-        results = list(pool.imap(_run_one, tasks, chunksize=1))
+        results = []
+        for result in pool.imap(_run_one, tasks, chunksize=1):
+            results.append(result)
+            if len(results) % max(1, len(tasks) // 10) == 0:
+                print(f"  {len(results)}/{len(tasks)} runs, {time.perf_counter() - started:.0f} s", file=sys.stderr)
     wall_s = time.perf_counter() - started
     cycles = [us for r in results for us in r.pop("planner_us")]
     cpu = [us for r in results for us in r.pop("planner_cpu_us")]

@@ -103,6 +103,7 @@ def set_figures(trial_set: TrialSet, results: list[dict]) -> dict:
     arrived = sum(r["arrived"] for r in with_way)
     good_rejoins = sum(e <= 100 * REJOIN_GOOD_M for e in rejoins)
     skipped = sum(bool(r["skipped_m"]) for r in results)
+    skipped_by_estimate = sum(bool(r["skipped_by_estimate_m"]) for r in results)
     contacts = sum(r["collisions"] > 0 for r in results)
     share = lambda k, m: k / m if m else float("nan")  # noqa: E731
     targets = {
@@ -123,6 +124,7 @@ def set_figures(trial_set: TrialSet, results: list[dict]) -> dict:
                    min_clearance_cm=min((r["clearance_cm"] for r in results), default=float("nan")),
                    rejoins=len(rejoins), rejoins_within_2cm=good_rejoins,
                    rejoin_p95_cm=quantile(rejoins, 0.95), skipped_runs=skipped,
+                   skipped_by_estimate_runs=skipped_by_estimate,
                    stopped_with_way_past=sum(bool(r["stopped"]) for r in with_way),
                    median_duration_s=statistics.median([r["duration_s"] for r in results]) if results else float("nan"))
     return dict(figures=figures, targets={k: dict(figure=f, met=bool(m)) for k, (f, m) in targets.items()})

@@ -113,6 +113,7 @@ def drawn_run(world, disturbance: str, seed: int, robot, cfg, speed_m_s: float, 
     rows = record.rows
     track, s = _dense(np.asarray(outcome.path, dtype=float))
     true_xy = np.array([(r["true_x_m"], r["true_y_m"]) for r in rows])
+    estimate_xy = np.array([(r["x_m"], r["y_m"]) for r in rows])
     along = progress_s(true_xy, track, s)
     times = np.array([r["ref_t_s"] for r in rows])
     spans = []
@@ -131,6 +132,8 @@ def drawn_run(world, disturbance: str, seed: int, robot, cfg, speed_m_s: float, 
                detours=sum(e.kind in ("detour", "chain") for e in planner.events),
                detour_spans_m=[(round(a, 3), round(b, 3)) for a, b in spans],
                skipped_m=skipped_stretches(track, s, true_xy, spans, float(along.max())),
+               # The same by the robot's own estimate: what it skipped knowingly, apart from its drift.
+               skipped_by_estimate_m=skipped_stretches(track, s, estimate_xy, spans, float(along.max())),
                reached_s_m=float(along.max()), track_length_m=float(s[-1]), duration_s=rows[-1]["t_s"],
                planner_us=us.tolist(), planner_cpu_us=list(getattr(planner, "cpu_us", [])))
     if keep_record:
