@@ -59,7 +59,7 @@ def _parse(argv):
                         help="the way-past corridor's half-width, m (default: avoidance.max_offset_m + 0.4)")
     parser.add_argument("--json", default="out/drawn-trials.json")
     parser.add_argument("--plots", default=None, help="a directory for plots of the worst worlds")
-    parser.add_argument("--worst", type=int, default=10, help="worst worlds listed (and plotted, up to 6)")
+    parser.add_argument("--worst", type=int, default=10, help="worst worlds listed (and plotted, up to 6 seeds)")
     args = parser.parse_args(argv)
     names = [n.strip() for n in args.sets.split(",") if n.strip()]
     unknown = [n for n in names if n not in {s.name for s in SETS}]
@@ -95,8 +95,9 @@ def _plot_worst(worst, directory: pathlib.Path, args):
     sim_device.register()
     robot, cfg = load_robot(), load_controller_config()
     directory.mkdir(parents=True, exist_ok=True)
+    distinct = [r for k, r in enumerate(worst) if r["seed"] not in {w["seed"] for w in worst[:k]}]
     with tempfile.TemporaryDirectory() as tmp:
-        for r in worst[:6]:
+        for r in distinct[:6]:
             trial_set = next(s for s in SETS if s.name == r["set"])
             again = trial(trial_set, r["seed"], pathlib.Path(tmp), robot, cfg, args.speed,
                           args.reach if args.reach is not None else detour_reach_m(cfg), keep_record=True)
