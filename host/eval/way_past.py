@@ -6,7 +6,8 @@ way exists when the free cells connect (s = 0, n = 0) to (s = end, n = 0) (scipy
 Searching in (s, n) rather than over the floor keeps a closed or self-crossing track from being
 "passed" by a shortcut between its branches, as the planner's detours in the track's frame
 cannot take one either; the map from (s, n) to the floor is continuous, so a connected run of
-free cells is a path the disc can drive. No geometry library fits this frame (shapely is not in
+free cells is a path the disc can drive. The corridor goes on straight past the track's ends by the
+reach: an omnidirectional robot may step back at the start and come at its goal from beyond it. No geometry library fits this frame (shapely is not in
 the environment, and its buffers would allow the shortcuts), so the grid is built here with numpy.
 """
 from __future__ import annotations
@@ -44,14 +45,21 @@ def _segment_distance(px, py, seg) -> np.ndarray:
     return np.hypot(px - x1 - f * dx, py - y1 - f * dy)
 
 
-def _frame(track: np.ndarray, step_m: float):
-    """The track resampled every step_m: its points, unit normals (left) and arc lengths."""
+def _frame(track: np.ndarray, step_m: float, beyond_m: float):
+    """The track resampled every step_m and carried on straight for beyond_m before its start and
+    after its end (the robot may come at its goal from past it, or step back at the start): its
+    points, unit normals (left), arc lengths (negative before the start) and the indices of the
+    start and the end."""
     s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(track, axis=0).T))])
     grid = np.append(np.arange(0.0, s[-1], step_m), s[-1])
     pts = np.stack([np.interp(grid, s, track[:, 0]), np.interp(grid, s, track[:, 1])], axis=1)
     d = np.gradient(pts, axis=0)
     d /= np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
-    return pts, np.stack([-d[:, 1], d[:, 0]], axis=1), grid
+    k = np.arange(1, int(round(beyond_m / step_m)) + 1) * step_m
+    before, after = pts[0] - k[::-1, None] * d[0], pts[-1] + k[:, None] * d[-1]
+    d = np.vstack([np.repeat(d[:1], len(k), axis=0), d, np.repeat(d[-1:], len(k), axis=0)])
+    grid = np.concatenate([-k[::-1], grid, grid[-1] + k])
+    return np.vstack([before, pts, after]), np.stack([-d[:, 1], d[:, 0]], axis=1), grid, len(k), len(k) + len(pts) - 1
 
 
 def _describe(blockers: list[str]) -> str:
@@ -63,7 +71,7 @@ def _describe(blockers: list[str]) -> str:
 def way_past(track, circles, disc_radius_m: float, reach_m: float, walls=(), bounds=None) -> WayPast:
     """track: the drawn track's points (m); circles: (x, y, radius); walls: segments (x1, y1, x2, y2);
     bounds: (x_min, x_max, y_min, y_max) of a walled room (outside it is solid), or None."""
-    pts, normals, s = _frame(np.asarray(track, dtype=float), STEP_S_M)
+    pts, normals, s, first, last = _frame(np.asarray(track, dtype=float), STEP_S_M, reach_m)
     n = np.arange(-round(reach_m / STEP_N_M), round(reach_m / STEP_N_M) + 1) * STEP_N_M
     centre = len(n) // 2
     px = pts[:, 0, None] + n[None, :] * normals[:, 0, None]
@@ -83,18 +91,23 @@ def way_past(track, circles, disc_radius_m: float, reach_m: float, walls=(), bou
     for hit in blocked_by.values():
         blocked |= hit
 
-    def at(i: int, j: int) -> list[str]:
-        return [name for name, hit in blocked_by.items() if hit[i, j]]
+    def at(i: int) -> list[str]:
+        return [name for name, hit in blocked_by.items() if hit[i, centre]]
 
-    if blocked[0, centre]:
-        return WayPast(False, f"the disc at the start touches {_describe(at(0, centre))}", 0.0)
-    if blocked[-1, centre]:
-        return WayPast(False, f"the disc at the track's end touches {_describe(at(-1, centre))}", float(s[-1]))
+    if blocked[first, centre]:
+        return WayPast(False, f"the disc at the start touches {_describe(at(first))}", 0.0)
+    if blocked[last, centre]:
+        return WayPast(False, f"the disc at the track's end touches {_describe(at(last))}", float(s[last]))
     labels, _ = ndimage.label(~blocked)
-    if labels[0, centre] == labels[-1, centre]:
+    mine = labels == labels[first, centre]
+    if mine[last, centre]:
         return WayPast(True, "")
-    reached = np.nonzero((labels == labels[0, centre]).any(axis=1))[0].max()
-    front = min(reached + 1, len(s) - 1)
+    reached = int(np.nonzero(mine.any(axis=1))[0].max())
+    if reached >= last:
+        names = [name for name, hit in blocked_by.items() if hit[last - 10:].any()]
+        return WayPast(False, f"the track's end is shut in by {_describe(names)} for the {2 * disc_radius_m:.2f} m disc",
+                       float(s[last]))
+    front = reached + 1
     names = [name for name, hit in blocked_by.items() if hit[front].any()]
     return WayPast(False, f"no gap for the {2 * disc_radius_m:.2f} m disc within {reach_m:.2f} m of the track at "
                           f"s = {s[front]:.2f} m: {_describe(names)}", float(s[front]))
