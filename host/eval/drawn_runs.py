@@ -1,12 +1,10 @@
 """One avoidance run on a drawn world (drawn_worlds.py) and what it truly did: contacts, clearance, arrival, rejoins, skipped track."""
 from __future__ import annotations
 
-import math
 import urllib.parse
 
 import numpy as np
 
-ARRIVED_M = 0.03  # issue 19: an arrival is the true position within 3 cm of the track's end
 REJOIN_GOOD_M = 0.02  # a rejoin within 2 cm of the drawn track
 VISITED_M = 0.05  # a stretch of track the robot came this near was followed, not skipped
 ON_TRACK_M = 0.01  # a planned detour's points this near the track are on it
@@ -92,7 +90,7 @@ def drawn_run(world, disturbance: str, seed: int, robot, cfg, speed_m_s: float, 
               keep_record: bool = False) -> dict:
     """FAPC with avoidance along the drawn world's stroke; the run's truth from the emulator (JSON-ready
     unless keep_record, which adds the record and the planner)."""
-    from host.eval.avoidance_runs import rows_at_rejoins
+    from host.eval.run_report import run_report
     from host.eval.cases import DISTURBANCES
     from host.planner.references import run_accel_m_s2
     from host.run import RunSpec, run
@@ -122,13 +120,13 @@ def drawn_run(world, disturbance: str, seed: int, robot, cfg, speed_m_s: float, 
         if span is not None:
             spans.append(span)
     spans = merged(spans)
-    rejoin_rows = rows_at_rejoins(rows, planner.events)
-    rejoins = _nearest(np.array([(r["true_x_m"], r["true_y_m"]) for r in rejoin_rows]).reshape(-1, 2), track)
-    end_error = math.dist(true_xy[-1], track[-1])
+    # Arrival, end error and rejoins counted as kiwi run, the demo and the trials count them.
+    report = run_report(record, planner, outcome.emulator)
+    rejoins = [d["rejoin"]["error_cm"] for d in report["detours"] if d["rejoin"] is not None]
     us = np.asarray(record.planner_us)
     out = dict(collisions=outcome.emulator.collisions, clearance_cm=100 * min(outcome.emulator.min_clearance_m, min(r["clearance_m"] for r in rows)),
-               arrived=end_error <= ARRIVED_M, end_error_cm=100 * end_error, stopped=planner.stopped,
-               rejoin_cm=[round(100 * e, 2) for e in rejoins],
+               arrived=report["arrived"], end_error_cm=report["end_error_cm"], stopped=planner.stopped,
+               rejoin_cm=rejoins,
                detours=sum(e.kind in ("detour", "chain") for e in planner.events),
                detour_spans_m=[(round(a, 3), round(b, 3)) for a, b in spans],
                skipped_m=skipped_stretches(track, s, true_xy, spans, float(along.max())),
