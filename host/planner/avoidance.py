@@ -44,6 +44,15 @@ LIMITED_KEEP_OUT_MARGIN_FRACTION = 0.5
 # Below this rate the reference's clock is slowed by the wheels (governor.py): they have no
 # headroom to catch up with a reference that steps sideways.
 AT_LIMIT_RATE = 0.98
+# Where on the path an echo or an obstacle lies is searched near the robot's progress, not over
+# the whole path: a closed track passes its start again at its end, a figure eight its crossing.
+LOOK_BACK_M = 1.0  # behind the robot (the obstacle being passed, abeam or just behind)
+ECHO_AHEAD_M = 3.5  # ahead, for echoes (the sonars range 3 m)
+OBSTACLE_AHEAD_M = 1.0  # ahead of the safety distance, for obstacles
+# On the inside of a curve an offset beyond the radius of curvature folds the track's frame (the
+# offset path runs backwards: a chord across the curve): a detour keeps within this part of it.
+FOLD_FRACTION = 0.7
+FOLD_SPAN_M = np.array([-0.4, -0.2, 0.0, 0.2, 0.4])  # where round the obstacle a detour is near its widest
 
 
 @dataclass
@@ -123,10 +132,16 @@ class AvoidancePlanner:
         self._pending = None                             # a detour planned, its speed profile not yet made
         self.planned_path: list[tuple[float, float]] = []  # the latest detour's points
         self._heading = 0.0  # the robot's heading when the side is chosen (_sensor_towards)
+        self._s_track = 0.0  # the robot's progress along the track, kept every cycle
 
     # ---- the reference the controller follows -----------------------------------------
-    def _set_reference(self, trajectory, t0: float, index: PathIndex) -> None:
+    def _set_reference(self, trajectory, t0: float, index: PathIndex, track_s=None, hold: bool = False) -> None:
+        """track_s: the track's arc length at each point of the path followed (a detour's points lie
+        beside the track: the robot's progress along the track is read from its progress along
+        the detour, not from the nearest point of the track, which on a curve lies far ahead or
+        behind); None: the path is the track. hold: a stop, where the progress stays."""
         self.trajectory, self.t0, self.current = trajectory, t0, index
+        self._current_track_s = "hold" if hold else track_s
 
     def reference(self, t: float) -> RefPoint:
         ref = self.trajectory(t - self.t0)
@@ -158,7 +173,7 @@ class AvoidancePlanner:
             return
         # The track's windowed searches (detour planning) look near the last answer: kept with
         # the robot, or on a dense track the first detour would start where the search began.
-        self.track.progress(pose)
+        self._s_track = self._track_s_at(self.current.progress(pose))
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             if self._ends_beside:
                 self._stop(t, pose, self._ends_beside)
@@ -178,6 +193,20 @@ class AvoidancePlanner:
             # cycle inside the safety distance without one (between the cones by then, or behind
             # the weave's look) is avoided all the same.
             self._plan_for_known(t, pose, self._ping_cycle_m)
+
+    def _track_s_at(self, s_current: float) -> float:
+        """The track's arc length at arc length s of the path followed now."""
+        mapping = self._current_track_s
+        if mapping is None:
+            return s_current
+        if isinstance(mapping, str):
+            return self._s_track
+        return float(np.interp(s_current, *mapping))
+
+    def _in_frame(self, xy, s_track: float) -> tuple[float, float]:
+        """(s, n) of a point near the track at arc length s_track: its offset along the frame's normal."""
+        px, py, nx, ny = self.track.frame_at(np.array([s_track]))
+        return s_track, float((xy[0] - px[0]) * nx[0] + (xy[1] - py[0]) * ny[0])
 
     def sonar_order(self, t: float, pose) -> tuple[int, ...] | None:
         """The sensors the MCU should ping in turn now (sonar_focus.py); None: leave it as it is."""
@@ -209,7 +238,7 @@ class AvoidancePlanner:
         # the cones as the robot comes closer. What matters is whether its disc reaches into the
         # corridor the robot's disc sweeps, within the safety distance.
         s_robot = self.current.progress(pose)
-        s_hit, lateral = self.current.locate(point)
+        s_hit, lateral = self.current.locate(point, between=(s_robot - LOOK_BACK_M, s_robot + ECHO_AHEAD_M))
         if s_hit < s_robot or abs(lateral) > self.r_robot + self.margin + 2 * self.assumed_r:
             return False
         # A far echo lies anywhere across its cone: one that no fitted disc lies near may still
@@ -274,14 +303,15 @@ class AvoidancePlanner:
     def _ahead_in_corridor(self, o: Obstacle, s_robot: float, inside_m: float = 0.0) -> float | None:
         """How far ahead the obstacle's near side is, if its disc, and one of its echoes, reach
         into the corridor of the path followed now within the safety distance (less inside_m)."""
-        s_o, lat = self.current.locate((o.x_m, o.y_m))
+        window = (s_robot - LOOK_BACK_M, s_robot + self.safety + self.mount + OBSTACLE_AHEAD_M)
+        s_o, lat = self.current.locate((o.x_m, o.y_m), between=window)
         ahead = s_o - o.radius_m - s_robot
         if (abs(lat) < self.r_robot + self.margin + o.radius_m and 0.0 < ahead < self.safety + self.mount - inside_m
-                and self._points_reach(o)):
+                and self._points_reach(o, window)):
             return ahead
         return None
 
-    def _points_reach(self, o: Obstacle) -> bool:
+    def _points_reach(self, o: Obstacle, window) -> bool:
         """Whether an echo of the obstacle may lie in the corridor the robot's disc sweeps along the
         path followed now, given where across its cone it came from. The disc fitted to a wall's
         echoes reaches far beyond the wall; its points tell a wall beside the path from an
@@ -291,7 +321,7 @@ class AvoidancePlanner:
         corridor = self.r_robot + self.margin / 2
         points, origins = np.asarray(o.points, dtype=float), np.asarray(o.origins, dtype=float)
         across = np.hypot(*(points - origins).T) * CONE_HALF_TAN
-        return bool(np.any(self.current.distances(points) - across < corridor))
+        return bool(np.any(self.current.distances(points, window) - across < corridor))
 
     def _blocking(self, s_robot: float, inside_m: float = 0.0):
         """The nearest known obstacle that reaches into the robot's corridor within the safety
@@ -311,7 +341,7 @@ class AvoidancePlanner:
     def _choose_side(self, obstacle: Obstacle, motion: float) -> int:
         """+1 to pass on the left of the direction of motion, -1 on the right: away from the
         obstacle's offset, or for one on the line the paper's sensor pairs."""
-        _, lateral = self.track.locate((obstacle.x_m, obstacle.y_m))
+        _, lateral = self._on_track((obstacle.x_m, obstacle.y_m))
         if abs(lateral) > max(0.03, obstacle.uncertainty_m / 2):
             side = -1 if lateral > 0 else 1
         else:
@@ -323,14 +353,31 @@ class AvoidancePlanner:
             left = reach if left is None else min(left, reach)
             right = reach if right is None else min(right, reach)
             side = 1 if left >= right else -1
+        # On the inside of a sharp curve the detour cannot reach out as far as it needs before the
+        # track's frame folds: the outside, if it has the room.
+        s_obs, _ = self._on_track((obstacle.x_m, obstacle.y_m))
+        if self._fold_room(s_obs, side) < self._need(obstacle, side):
+            if self._fold_room(s_obs, -side) >= self._need(obstacle, -side) or \
+                    self._fold_room(s_obs, -side) > self._fold_room(s_obs, side):
+                side = -side
         return side
+
+    def _fold_room(self, s_m: float, side: int) -> float:
+        """How far towards `side` a detour may reach near s (where it is widest) before the track's
+        frame folds."""
+        return float(np.min(self.track.fold_limit(s_m + FOLD_SPAN_M, side, FOLD_FRACTION)))
 
     def _sensor_towards(self, world_angle: float) -> int:
         heading = self._heading
         return min(range(len(self.sensors)), key=lambda i: abs(wrap_angle(heading + self.sensors[i] - world_angle)))
 
+    def _on_track(self, point):
+        """(s, n) of a point on the track, near the robot's progress along it."""
+        return self.track.locate(point, between=(self._s_track - LOOK_BACK_M,
+                                                 self._s_track + self.safety + self.mount + OBSTACLE_AHEAD_M))
+
     def _need(self, obstacle: Obstacle, side: int) -> float:
-        _, lat_obs = self.track.locate((obstacle.x_m, obstacle.y_m))
+        _, lat_obs = self._on_track((obstacle.x_m, obstacle.y_m))
         return side * lat_obs + obstacle.radius_m + self.r_robot + self.margin + min(obstacle.uncertainty_m, 0.15)
 
     # ---- detours: the next obstacle on one, planning one, its speed profile -----------
@@ -352,7 +399,7 @@ class AvoidancePlanner:
             # stay off the track between the two), however few its echoes (a single far echo,
             # up to 0.2 m aside in its cone, once had a detour merged around where the obstacle
             # was not: disturbed random worlds 90 and 160 then passed the real one too close).
-            s_near = self.track.locate((o.x_m, o.y_m))[0] - o.radius_m
+            s_near = self._on_track((o.x_m, o.y_m))[0] - o.radius_m
             room = s_near - self._offsets[-1][0] >= self.r_robot + self.stop_distance
             if self._choose_side(o, motion) == self._side:
                 if room:
@@ -373,9 +420,9 @@ class AvoidancePlanner:
                 self._plan_detour(t, pose, o, motion, keep_side=True, merge=True)
                 return True
             # The other side: a slalom, once the robot is abeam the obstacle it is passing.
-            s_here = self.track.locate((pose[0], pose[1]), window=60)[0]
+            s_here = self._s_track
             if len(o.points) < 2 or (passing is not None
-                                     and s_here < self.track.locate((passing.x_m, passing.y_m))[0]):
+                                     and s_here < self._on_track((passing.x_m, passing.y_m))[0]):
                 continue
             if not room:
                 self._plan_detour(t, pose, o, motion)
@@ -393,10 +440,12 @@ class AvoidancePlanner:
         # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
         # would otherwise cut the corner towards the obstacle.
         ref = self.reference(t)
-        s_robot, n_robot = track.locate((pose[0], pose[1]), window=60)
-        s_ref, n_ref = track.locate((ref.x_m, ref.y_m), window=60)
+        s_robot, n_robot = self._in_frame(pose, self._s_track)
+        s_cur = self.current.progress(pose)
+        s_ref_cur = self.current.locate((ref.x_m, ref.y_m), between=(s_cur - LOOK_BACK_M, s_cur + LOOK_BACK_M))[0]
+        s_ref, n_ref = self._in_frame((ref.x_m, ref.y_m), self._track_s_at(s_ref_cur))
         s_start = min(s_robot, s_ref)
-        s_obs, lat_obs = track.locate((obstacle.x_m, obstacle.y_m))
+        s_obs, lat_obs = self._on_track((obstacle.x_m, obstacle.y_m))
         s_end = min(track.length_m, s_obs + obstacle.radius_m + self.rejoin)
         if s_end - s_start < 2 * STEP_M:
             self._stop(t, pose, "no room to detour before the end of the track")
@@ -421,14 +470,15 @@ class AvoidancePlanner:
         keep_below = None
         if passing is not None and passing is not obstacle and side != self._side and self.mode == "detour":
             # A slalom from beside the obstacle being passed: the path crosses over only beyond it.
-            s_p, lat_p = track.locate((passing.x_m, passing.y_m))
+            s_p, lat_p = self._on_track((passing.x_m, passing.y_m))
             # Its echoes stop the robot within half the margin (_beside): the path keeps outside that.
             keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2)
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
                                  n_here, widening=keep_side, previous=self._offsets if merge else None,
                                  keep_clear=keep_clear, n_reference=side * n_ref,
                                  blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
-                                 keep_below=keep_below)
+                                 keep_below=keep_below, frame=self._frame(side),
+                                 n_max=lambda s: track.fold_limit(s, side, FOLD_FRACTION))
         s_end = offsets[-1][0]
         self._offsets = offsets
         # Held up by the keep-out to the very end of the track: the detour cannot come back to
@@ -440,11 +490,12 @@ class AvoidancePlanner:
         grid, lateral = np.array(offsets).T
         points = track.points_at(grid, side * lateral)
         # The rest of the track keeps its own points (a straight track needs few).
-        rest = [track.point_at(s_end, 0.0)] + [p for p, si in zip(track.points, track.s) if si > s_end + STEP_M]
-        detour = points + rest[1:]
+        beyond = [k for k, si in enumerate(track.s) if si > s_end + STEP_M]
+        detour = points + [track.points[k] for k in beyond]
+        track_s = np.concatenate((grid, [track.s[k] for k in beyond]))
         # Its speed profile is made in the next cycle (_finish_plan): the two halves of the work
         # each fit well inside a cycle's budget; the robot keeps its reference 15 ms longer.
-        self._pending, self.planned_path = (detour, len(points)), detour
+        self._pending, self.planned_path = (detour, len(points), track_s), detour
         self.mode = "detour"
         self._avoiding, self._side, self._planned_need = obstacle, side, need
         if not any(obstacle is p for p in self._planned_for):
@@ -454,14 +505,21 @@ class AvoidancePlanner:
             side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
             along_axis_m=round((s_end - s_start) / 2, 3))))
 
+    def _frame(self, side: int):
+        """The track's frame with its normal towards `side` (detour.py's frame)."""
+        def frame(s):
+            x, y, nx, ny = self.track.frame_at(s)
+            return x, y, side * nx, side * ny
+        return frame
+
     def _finish_plan(self, t: float) -> None:
-        detour, n_points = self._pending
+        detour, n_points, track_s = self._pending
         self._pending = None
         ref = self.reference(t)
         trajectory = from_path("detour", detour, self.cruise, self.accel,
                                start_speed_m_s=math.hypot(ref.vx_m_s, ref.vy_m_s))
         index = PathIndex(detour)
-        self._set_reference(trajectory, t, index)
+        self._set_reference(trajectory, t, index, (np.asarray(index.s), track_s))
         self._detour_end_s = index.s[n_points - 1]  # where the detour's last point meets the track
 
     # ---- stops and new tracks ---------------------------------------------------------
@@ -473,6 +531,7 @@ class AvoidancePlanner:
         self._set_reference(from_path("track", self.track.points, self.cruise, self.accel), t,
                             PathIndex(self.track.points))
         self.mode, self.stopped, self.obstacles, self._avoiding, self._planned_for = "track", None, [], None, []
+        self._s_track = 0.0
         self.events.append(AvoidanceEvent(t, "retrack", dict(why=why, x_m=pose[0], y_m=pose[1],
                                                              length_m=round(self.track.length_m, 3))))
 
@@ -491,7 +550,7 @@ class AvoidancePlanner:
         hold = Hold(here, pose[2])
         if self.sweep_after_stop:
             hold = StationarySweep(here, pose[2], *self._stationary, settle_s=SETTLE_BEFORE_SWEEP_S)
-        self._set_reference(hold, t, PathIndex([here, (here[0] + 1e-3, here[1])]))
+        self._set_reference(hold, t, PathIndex([here, (here[0] + 1e-3, here[1])]), hold=True)
         self.stopped = reason
         self.mode = "stopped"
         self.events.append(AvoidanceEvent(t, "stop", dict(reason=reason, x_m=pose[0], y_m=pose[1])))

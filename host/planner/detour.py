@@ -1,4 +1,9 @@
-"""The detour's shape in the track's frame: the smoothed half-ellipse, widened, merged and blended from the robot."""
+"""The detour's shape in the track's frame: the smoothed half-ellipse, widened, merged and blended from the robot.
+
+The shape is made in the track's arc length s and normal offset n (towards the detour's side);
+on a curve the circles it keeps out of are tested where they truly are, in the plane, through
+the track's frame, and the offset is held below the fold of the frame on the inside of a curve.
+"""
 from __future__ import annotations
 
 import functools
@@ -21,7 +26,8 @@ _SHAPES = 1024  # detour shapes (and grids) kept, by their number of points
 def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_bump: float, n_here: float,
                    widening: bool, previous=None, keep_clear=None,
                    n_reference: float | None = None, blend_jump: bool = False,
-                   s_end_max: float | None = None, keep_below=None) -> list[tuple[float, float]]:
+                   s_end_max: float | None = None, keep_below=None, frame=None,
+                   n_max=None) -> list[tuple[float, float]]:
     """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
     the rejoin, passing `need_m` beside the obstacle at s_obs.
 
@@ -38,8 +44,13 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     which the robot overshoots). keep_below: (s, n, radius) of a circle the path must pass on the
     near side of, the obstacle being passed when a slalom starts beside it (in this detour's
     frame it lies towards the side, and the path may cross over only beyond it).
+    frame: s -> (x, y, normal x, normal y) of the track, the normal towards the side (arrays); the
+    circles are tested in the plane through it (None: a straight track, where (s, n) is the plane).
+    n_max: s -> the largest offset towards the side before the track's frame folds (the inside of
+    a curve): the shape is held below it, the circles' keep-out above it if they must.
     """
-    args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump)
+    args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump,
+            frame, n_max)
     s, n, lift = _lateral(s_end, *args)
     extend = 0.0
     while lift > LIFT_OK_M and s_end_max is not None and s_end + extend + EXTEND_STEP_M <= s_end_max \
@@ -47,14 +58,34 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
         extend += EXTEND_STEP_M
         s, n, lift = _lateral(s_end + extend, *args)
     if keep_below is not None:
-        s_c, n_c, radius = keep_below
-        inside = np.abs(s - s_c) < radius
-        n = np.where(inside, np.minimum(n, n_c - np.sqrt(np.where(inside, radius * radius - (s - s_c) ** 2, 0.0))), n)
+        low, _, inside = _circle_span(s, keep_below, frame)
+        n = np.where(inside, np.minimum(n, low), n)
     return list(zip(s.tolist(), n.tolist()))
 
 
+def _circle_span(s, circle, frame):
+    """Along each s's normal line, the offsets (low, high) between which it crosses the circle
+    (s_c, n_c, radius), and where it does. In the plane through the track's frame: on the inside
+    of a curve the normals converge, and a circle spans more of the track there than its radius."""
+    s_c, n_c, radius = circle
+    if frame is None:
+        inside = np.abs(s - s_c) < radius
+        half = np.sqrt(np.where(inside, radius * radius - (s - s_c) ** 2, 0.0))
+        return n_c - half, n_c + half, inside
+    px, py, nx, ny = frame(s)
+    cx, cy, cnx, cny = frame(np.array([s_c]))
+    cx, cy = float(cx[0] + n_c * cnx[0]), float(cy[0] + n_c * cny[0])
+    wx, wy = px - cx, py - cy
+    a = wx * nx + wy * ny
+    disc = a * a - (wx * wx + wy * wy - radius * radius)
+    # Only near the circle along the track: a far branch of the track may also point at it.
+    inside = (disc > 0) & (np.abs(s - s_c) < 2 * radius)
+    root = np.sqrt(np.where(inside, disc, 0.0))
+    return -a - root, -a + root, inside
+
+
 def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,
-             blend_jump):
+             blend_jump, frame=None, n_max=None):
     """detour_lateral for one rejoin point as arrays (s, n), and how far the circle lifted the
     path past the obstacle (arrays: the planner makes this within a control cycle)."""
     s, n = _offsets(s_start, s_end, s_obs, need_m)
@@ -88,11 +119,14 @@ def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, 
     elif abs(n_here) > 0.01:
         # From wherever the robot is (the other side, after a detour of its own).
         n = n + (n_here - n) * _fade((s - s_start) / blend)
+    if n_max is not None:
+        # Beyond the fold an offset path runs backwards along the track: a chord, not a detour.
+        n = np.concatenate((n[:1], np.minimum(n[1:], n_max(s[1:]))))
     if keep_clear is None:
         return s, n, 0.0
-    s_circle, n_obs, radius = keep_clear
-    inside = (s >= s_start + step_blend) & (np.abs(s - s_circle) < radius)
-    out = n_obs + np.sqrt(np.where(inside, radius * radius - (s - s_circle) ** 2, 0.0))
+    s_circle = keep_clear[0]
+    _, out, crosses = _circle_span(s, keep_clear, frame)
+    inside = (s >= s_start + step_blend) & crosses
     lifted = inside & (out > n)
     past = lifted & (s > s_circle)
     lift = float(np.max(out[past] - n[past])) if past.any() else 0.0
