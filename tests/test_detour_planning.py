@@ -72,7 +72,7 @@ def test_a_known_obstacle_still_beyond_the_safety_distance_waits():
 
 def test_a_detour_wider_than_allowed_is_a_safe_stop_with_its_reason():
     p = planner()
-    p.obstacles.append(seen(1.6, 0.0, 0.6, 0.2))  # needs 0.6 + 0.234 + 0.1 m beside it
+    p.obstacles.append(seen(1.6, 0.0, 0.9, 0.2))  # needs 0.9 + 0.234 + 0.1 m beside it, more than 1.2
     for k in range(6):
         p.update(0.8 + 0.03 * k, (0.4, 0.0, 0.0), k, None, True)
     assert p.mode == "stopped"

@@ -21,6 +21,7 @@ from host.control.base import RefPoint, wrap_angle
 from host.planner.detour import STEP_M, Hold, detour_lateral, prepare_shapes
 from host.planner.obstacles import CONE_HALF_TAN, Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
+from host.planner.room import Walls
 from host.planner.sonar_focus import SonarFocus
 from host.planner.sweep import StationarySweep, weave
 from host.planner.trajectory import from_path
@@ -53,12 +54,18 @@ OBSTACLE_AHEAD_M = 1.0  # ahead of the safety distance, for obstacles
 # offset path runs backwards: a chord across the curve): a detour keeps within this part of it.
 FOLD_FRACTION = 0.7
 FOLD_SPAN_M = np.array([-0.4, -0.2, 0.0, 0.2, 0.4])  # where round the obstacle a detour is near its widest
+START_M = 0.05  # the robot is at the start of the track until this far along it
+SIDESTEP_SPEED_M_S = 0.2  # slower than this, an obstacle close ahead is stepped round sideways, not a stop
+# The side rule (sensor pairs) counts free space only as far as a detour of this offset reaches:
+# beyond it either side would do, and walls 1.5 m aside must not pick the side.
+SIDE_RULE_OFFSET_M = 0.8
+SIDE_LOOK_SIN = math.sin(math.radians(30))  # a sensor looks to a side when its ray leans this much towards it
 
 
 @dataclass
 class AvoidanceEvent:
     t_s: float
-    kind: str  # "detour", "widen", "chain", "rejoined", "stop", "swept", "retrack"
+    kind: str  # "detour", "widen", "chain", "rejoined", "stop", "look" (at the start), "swept", "retrack"
     detail: dict = field(default_factory=dict)
 
 
@@ -77,8 +84,13 @@ class AvoidancePlanner:
     profile is made in the next cycle).
     """
 
-    def __init__(self, robot, cfg, path_xy, cruise_m_s: float, accel_m_s2: float):
+    def __init__(self, robot, cfg, path_xy, cruise_m_s: float, accel_m_s2: float, walls=None):
+        """walls: the wall segments (x1, y1, x2, y2) of a known room, or None: a detour then
+        keeps clear of them, and their echoes are theirs, not obstacles."""
         self.robot, self.cruise, self.accel = robot, cruise_m_s, accel_m_s2
+        self.walls = Walls(walls) if walls is not None else None
+        if self.walls is not None and self.walls.empty:
+            self.walls = None
         self.safety = cfg["avoidance.safety_distance_m"]
         self.stop_distance = cfg["avoidance.stop_distance_m"]
         self.assumed_r = cfg["avoidance.assumed_radius_m"]
@@ -105,6 +117,9 @@ class AvoidancePlanner:
         self._weave_t0 = 0.0
         self._after_sweep = None
         self._motion_at_rest: float | None = None
+        (x0, y0), (x1, y1) = self.track.points[0], self.track.point_at(0.05, 0.0)
+        self._start_direction = math.atan2(y1 - y0, x1 - x0)  # the way the robot is about to go
+        self._start_swept = cfg["avoidance.sweep_at_start"]
         if cfg["avoidance.sweep_at_start"]:
             start = self.track.points[0]
             self._set_reference(StationarySweep(start, 0.0, *self._stationary), 0.0, PathIndex(self.track.points))
@@ -133,6 +148,7 @@ class AvoidancePlanner:
         self.planned_path: list[tuple[float, float]] = []  # the latest detour's points
         self._heading = 0.0  # the robot's heading when the side is chosen (_sensor_towards)
         self._s_track = 0.0  # the robot's progress along the track, kept every cycle
+        self._pose = None  # the latest pose (the side sensors' echoes are placed from it)
 
     # ---- the reference the controller follows -----------------------------------------
     def _set_reference(self, trajectory, t0: float, index: PathIndex, track_s=None, hold: bool = False) -> None:
@@ -174,6 +190,7 @@ class AvoidancePlanner:
         # The track's windowed searches (detour planning) look near the last answer: kept with
         # the robot, or on a dense track the first detour would start where the search began.
         self._s_track = self._track_s_at(self.current.progress(pose))
+        self._pose = pose
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             if self._ends_beside:
                 self._stop(t, pose, self._ends_beside)
@@ -226,13 +243,15 @@ class AvoidancePlanner:
         """An echo ahead joins an obstacle; on a detour it may widen or block it, on the track
         stop the robot or start a detour. True if it looked for a known obstacle to avoid."""
         motion = self._motion(t)
+        if motion is None and self.mode == "track" and self._at_start():
+            motion = self._start_direction  # standing at the start: what is ahead counts already
         if motion is None:
             return False
         bearing = wrap_angle(pose[2] + self.sensors[sonar_sensor] - motion)
         point, origin = echo_point(pose, self.sensors[sonar_sensor], self.mount, distance)
         self.hits.append(point)
-        if abs(bearing) > SIDE_HALF_ANGLE_RAD:
-            return False
+        if abs(bearing) > SIDE_HALF_ANGLE_RAD or (self.walls is not None and self.walls.near(point)):
+            return False  # behind, or a known wall's: the detour's room keeps clear of the walls
         # Every echo ahead or diagonally ahead joins an obstacle, at any range: an obstacle beside
         # the line is seen from afar by the forward cone, then lost in the blind sector between
         # the cones as the robot comes closer. What matters is whether its disc reaches into the
@@ -255,7 +274,9 @@ class AvoidancePlanner:
             return False  # looking only: what it finds is acted on when the robot moves on
         forward = abs(bearing) <= FORWARD_HALF_ANGLE_RAD
         if self.mode == "detour":
-            if forward and distance < self.stop_distance:
+            if forward and distance < self.stop_distance and abs(lateral) < self.r_robot + self.margin / 2:
+                # Close ahead and on the detour's own corridor (one that turns away from it, round
+                # the obstacle it is passing, is not blocked by it).
                 self._stop(t, pose, f"detour blocked: echo at {distance:.2f} m ahead, "
                                     f"at ({point[0]:.2f}, {point[1]:.2f})")
             elif obstacle is self._avoiding and self._need(obstacle, self._side) > self._planned_need + WIDEN_M:
@@ -264,6 +285,11 @@ class AvoidancePlanner:
                 # An echo of the obstacle being passed, too close beside the detour: wider by what it lacks.
                 short = self.r_robot + self.margin / 2 - abs(lateral)
                 self._plan_detour(t, pose, obstacle, motion, keep_side=True, at_least_m=self._planned_need + short + WIDEN_M)
+            elif self._beside(lateral, s_hit, s_robot) and obstacle is not self._avoiding \
+                    and not any(obstacle is p for p in self._planned_for):
+                # Another obstacle on the detour itself (two close together): the detour is
+                # merged round it on its side, or, wider than there is room for, a safe stop.
+                self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True)
             elif self._beside(lateral, s_hit, s_robot):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
                 # stop while there is room, rather than wait for it to come dead ahead. What lies
@@ -272,6 +298,14 @@ class AvoidancePlanner:
                                     f"{s_hit - s_robot:.2f} m along, at ({point[0]:.2f}, {point[1]:.2f})")
             return False
         if forward and distance < self.stop_distance:
+            ref = self.reference(t)
+            if math.hypot(ref.vx_m_s, ref.vy_m_s) <= SIDESTEP_SPEED_M_S and \
+                    self._ahead_in_corridor(obstacle, s_robot, -self.safety) is not None:
+                # Slow (just off the start, or just started again): an omnidirectional robot can
+                # step sideways round it, the detour's keep-out holding it clear of the disc.
+                if not self._look_first(t, pose):
+                    self._plan_detour(t, pose, obstacle, motion)
+                return True
             self._stop(t, pose, f"obstacle {distance:.2f} m ahead, too close to pass: "
                                 f"at ({point[0]:.2f}, {point[1]:.2f})")
             return False
@@ -283,10 +317,34 @@ class AvoidancePlanner:
         distance (less inside_m) is avoided. True if a detour (or a stop) was planned."""
         blocking = self._blocking(self.current.progress(pose), inside_m)
         motion = self._motion(t)
+        if motion is None and blocking is not None and self._at_start():
+            motion = self._start_direction
         if blocking is None or motion is None:
             return False
+        if self._look_first(t, pose):
+            return True
         self._plan_detour(t, pose, blocking, motion)
         return self.mode != "track"
+
+    def _at_start(self) -> bool:
+        """Whether the robot still stands at the track's start (or has barely left it)."""
+        return self._s_track < START_M and self.current is not None and self._current_track_s is None
+
+    def _look_first(self, t: float, pose) -> bool:
+        """An obstacle within the safety distance while the robot stands at the start: it looks
+        round first, in the paper's 15-degree steps (every sensor pings at each), so the obstacle
+        is sized and the sides seen before it moves; then it goes round, sideways if need be.
+        True if the look began."""
+        if self._start_swept or not self._at_start():
+            return False
+        self._start_swept = True
+        here = (pose[0], pose[1])
+        self._set_reference(StationarySweep(here, pose[2], *self._stationary), t, PathIndex(self.track.points))
+        self._after_sweep = from_path("track", self.track.points, self.cruise, self.accel)
+        self._motion_at_rest = self._start_direction
+        self.mode = "sweep"
+        self.events.append(AvoidanceEvent(t, "look", dict(x_m=pose[0], y_m=pose[1], obstacles=len(self.obstacles))))
+        return True
 
     def _motion(self, t: float) -> float | None:
         """The direction of motion: the reference's, or at rest the way it is about to go (or was going)."""
@@ -349,18 +407,51 @@ class AvoidancePlanner:
             right = self.latest.get(self._sensor_towards(motion - math.radians(60)))
             # Free beyond the widest detour's reach along the pair's rays is free enough: a wall
             # 1.5 m aside must not pick the side when either would do.
-            reach = (self.max_offset + self.r_robot + self.margin) / math.sin(math.radians(60)) - self.mount
+            reach = (SIDE_RULE_OFFSET_M + self.r_robot + self.margin) / math.sin(math.radians(60)) - self.mount
             left = reach if left is None else min(left, reach)
             right = reach if right is None else min(right, reach)
             side = 1 if left >= right else -1
         # On the inside of a sharp curve the detour cannot reach out as far as it needs before the
         # track's frame folds: the outside, if it has the room.
         s_obs, _ = self._on_track((obstacle.x_m, obstacle.y_m))
+        if self._need(obstacle, side) > self._room(obstacle, side, s_obs)[0] and \
+                self._need(obstacle, -side) <= self._room(obstacle, -side, s_obs)[0]:
+            return -side  # no room on that side (a wall, an echo beside the track), room on the other
         if self._fold_room(s_obs, side) < self._need(obstacle, side):
             if self._fold_room(s_obs, -side) >= self._need(obstacle, -side) or \
                     self._fold_room(s_obs, -side) > self._fold_room(s_obs, side):
                 side = -side
         return side
+
+    def _room(self, obstacle: Obstacle, side: int, s_obs: float) -> tuple[float, str]:
+        """How far beside the track towards `side`, round the obstacle, a detour may reach, and
+        what bounds it: the walls of a known room, the latest echo of each sensor looking to that
+        side (but the obstacle's own), else avoidance.max_offset_m. An omnidirectional robot
+        needs no more room than its disc and the margin."""
+        room, bound = self.max_offset, f"avoidance.max_offset_m = {self.max_offset:g} m"
+        clear = self.r_robot + self.margin / 2
+        s = s_obs + FOLD_SPAN_M
+        px, py, nx, ny = self.track.frame_at(s)
+        if self.walls is not None:
+            wall = float(np.min(self.walls.along(px, py, side * nx, side * ny))) - clear
+            if wall < room:
+                room, bound = wall, "room's walls"
+        pose = self._pose
+        if pose is not None:
+            i = int(np.argmin(np.abs(s - s_obs)))
+            for sensor, reading in self.latest.items():
+                if reading is None:
+                    continue
+                angle = pose[2] + self.sensors[sensor]
+                if side * (math.cos(angle) * nx[i] + math.sin(angle) * ny[i]) < SIDE_LOOK_SIN:
+                    continue
+                point, _ = echo_point(pose, self.sensors[sensor], self.mount, reading)
+                if obstacle.near(point, JOIN_M):
+                    continue
+                s_p, n_p = self._on_track(point)
+                if side * n_p > 0 and abs(s_p - s_obs) < self.safety + obstacle.radius_m and side * n_p - clear < room:
+                    room, bound = side * n_p - clear, f"echo {abs(n_p):.2f} m beside the track"
+        return room, bound
 
     def _fold_room(self, s_m: float, side: int) -> float:
         """How far towards `side` a detour may reach near s (where it is widest) before the track's
@@ -458,10 +549,11 @@ class AvoidancePlanner:
             # as much again, so the robot is not always one re-plan behind.
             need = max(need + (need - self._planned_need), self._planned_need + WIDEN_M)
         need = max(need, at_least_m)
-        if need > self.max_offset:
+        room, bound = self._room(obstacle, side, s_obs)
+        if need > room:
             self._stop(t, pose, f"detour blocked: round the obstacle at ({obstacle.x_m:.2f}, {obstacle.y_m:.2f}) it "
-                                f"would leave the track by {need:.3f} m, more than avoidance.max_offset_m = "
-                                f"{self.max_offset:g} m")
+                                f"would leave the track by {need:.3f} m, more than the {room:.3f} m that the "
+                                f"{bound} allows")
             return
         n_here = side * n_robot
         keep_out = LIMITED_KEEP_OUT_MARGIN_FRACTION if self.wheels_limited else KEEP_OUT_MARGIN_FRACTION

@@ -1,0 +1,40 @@
+"""The room a detour has beside the track: the walls of a known map, along the track's normal, and echoes near them."""
+from __future__ import annotations
+
+import numpy as np
+
+WALL_ECHO_M = 0.10  # an echo this near a known wall is the wall's (the map's and the pose's errors)
+
+
+class Walls:
+    """The wall segments of a known room (x1, y1, x2, y2 in metres), for the planner's questions."""
+
+    def __init__(self, segments):
+        seg = np.asarray(list(segments), dtype=float).reshape(-1, 4)
+        self._a, self._e = seg[:, :2], seg[:, 2:] - seg[:, :2]
+        self._e2 = np.where((self._e ** 2).sum(axis=1) > 0, (self._e ** 2).sum(axis=1), np.inf)
+
+    @property
+    def empty(self) -> bool:
+        return len(self._a) == 0
+
+    def along(self, x, y, dx, dy) -> np.ndarray:
+        """For rays from (x, y) along unit (dx, dy) (arrays), the distance to the first wall (inf: none)."""
+        x, y, dx, dy = (np.asarray(v, dtype=float)[:, None] for v in (x, y, dx, dy))
+        ex, ey = self._e[:, 0], self._e[:, 1]
+        wx, wy = self._a[:, 0] - x, self._a[:, 1] - y
+        denom = dx * ey - dy * ex
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (wx * ey - wy * ex) / denom   # along the ray
+            u = (wx * dy - wy * dx) / denom   # along the wall
+        hit = (np.abs(denom) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
+        return np.where(hit, t, np.inf).min(axis=1) if len(self._a) else np.full(len(x), np.inf)
+
+    def near(self, point, within_m: float = WALL_ECHO_M) -> bool:
+        """Whether a point lies within `within_m` of a wall."""
+        if self.empty:
+            return False
+        w = np.asarray(point, dtype=float) - self._a
+        f = np.clip((w * self._e).sum(axis=1) / self._e2, 0.0, 1.0)
+        d = np.hypot(w[:, 0] - f * self._e[:, 0], w[:, 1] - f * self._e[:, 1])
+        return bool(d.min() <= within_m)
