@@ -286,10 +286,8 @@ class AvoidancePlanner:
                 short = self.r_robot + self.margin / 2 - abs(lateral)
                 self._plan_detour(t, pose, obstacle, motion, keep_side=True, at_least_m=self._planned_need + short + WIDEN_M)
             elif self._beside(lateral, s_hit, s_robot) and obstacle is not self._avoiding \
-                    and not any(obstacle is p for p in self._planned_for):
-                # Another obstacle on the detour itself (two close together): the detour is
-                # merged round it on its side, or, wider than there is room for, a safe stop.
-                self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True)
+                    and not any(obstacle is p for p in self._planned_for) and self._other_on_detour(t, pose, obstacle, motion):
+                pass
             elif self._beside(lateral, s_hit, s_robot):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
                 # stop while there is room, rather than wait for it to come dead ahead. What lies
@@ -311,6 +309,21 @@ class AvoidancePlanner:
             return False
         self._plan_for_known(t, pose)
         return True
+
+    def _other_on_detour(self, t: float, pose, obstacle: Obstacle, motion: float) -> bool:
+        """Another obstacle echoing on the detour itself (two close together): passed on the
+        detour's side, the detour is merged round it (or, wider than there is room for, a safe
+        stop); on the other side, once the robot is abeam the one it is passing, a detour of its
+        own starts from here. True if re-planned."""
+        self._heading = pose[2]
+        if self._choose_side(obstacle, motion) == self._side:
+            self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True)
+            return True
+        passing = self._avoiding
+        if passing is None or self._s_track >= self._on_track((passing.x_m, passing.y_m))[0]:
+            self._plan_detour(t, pose, obstacle, motion)
+            return True
+        return False
 
     def _plan_for_known(self, t: float, pose, inside_m: float = 0.0) -> bool:
         """On the track: the nearest known obstacle that reaches the corridor within the safety
@@ -570,7 +583,8 @@ class AvoidancePlanner:
                                  keep_clear=keep_clear, n_reference=side * n_ref,
                                  blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
                                  keep_below=keep_below, frame=self._frame(side),
-                                 n_max=lambda s: track.fold_limit(s, side, FOLD_FRACTION))
+                                 n_bounds=lambda s: (-track.fold_limit(s, -side, FOLD_FRACTION),
+                                                     track.fold_limit(s, side, FOLD_FRACTION)))
         s_end = offsets[-1][0]
         self._offsets = offsets
         # Held up by the keep-out to the very end of the track: the detour cannot come back to
@@ -581,6 +595,18 @@ class AvoidancePlanner:
             f"{obstacle.y_m:.2f}): its detour ends {beside:.2f} m beside it")
         grid, lateral = np.array(offsets).T
         points = track.points_at(grid, side * lateral)
+        kept = _unfolded(points)
+        if len(kept) < len(points):
+            # Where the keep-out held it beyond the fold of a sharp curve, the path ran back on
+            # itself: those points are left out (the grid keeps its arc lengths for the rest). If
+            # what is left comes within the obstacle's keep-out, no detour fits the curve here.
+            points = [points[k] for k in kept]
+            grid = grid[kept]
+            if _closest(points[1:], (obstacle.x_m, obstacle.y_m)) < keep_clear[2] - WIDEN_M:
+                self._stop(t, pose, f"detour blocked: round the obstacle at ({obstacle.x_m:.2f}, "
+                                    f"{obstacle.y_m:.2f}) no detour on the {'left' if side > 0 else 'right'} "
+                                    f"fits the track's curve")
+                return
         # The rest of the track keeps its own points (a straight track needs few).
         beyond = [k for k, si in enumerate(track.s) if si > s_end + STEP_M]
         detour = points + [track.points[k] for k in beyond]
@@ -646,3 +672,35 @@ class AvoidancePlanner:
         self.stopped = reason
         self.mode = "stopped"
         self.events.append(AvoidanceEvent(t, "stop", dict(reason=reason, x_m=pose[0], y_m=pose[1])))
+
+
+
+TURN_BACK_COS = math.cos(math.radians(100))  # a step turning back by more than this from the last runs backwards
+
+
+def _unfolded(points) -> np.ndarray:
+    """The indices of the points kept when every step that turns back on the path so far is left out."""
+    xy = np.asarray(points, dtype=float)
+    kept = [0]
+    for k in range(1, len(xy)):
+        step = xy[k] - xy[kept[-1]]
+        length = math.hypot(step[0], step[1])
+        if length < 1e-6:
+            continue
+        if len(kept) >= 2:
+            last = xy[kept[-1]] - xy[kept[-2]]
+            if (step[0] * last[0] + step[1] * last[1]) < TURN_BACK_COS * length * math.hypot(last[0], last[1]):
+                continue
+        kept.append(k)
+    if kept[-1] != len(xy) - 1:
+        kept.append(len(xy) - 1)  # the rejoin stays
+    return np.array(kept)
+
+
+def _closest(points, centre) -> float:
+    """The least distance from the polyline to a point."""
+    xy = np.asarray(points, dtype=float)
+    a, d = xy[:-1], np.diff(xy, axis=0)
+    w = np.asarray(centre, dtype=float) - a
+    f = np.clip((w * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
+    return float(np.min(np.hypot(w[:, 0] - f * d[:, 0], w[:, 1] - f * d[:, 1])))

@@ -27,7 +27,7 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
                    widening: bool, previous=None, keep_clear=None,
                    n_reference: float | None = None, blend_jump: bool = False,
                    s_end_max: float | None = None, keep_below=None, frame=None,
-                   n_max=None) -> list[tuple[float, float]]:
+                   n_bounds=None) -> list[tuple[float, float]]:
     """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
     the rejoin, passing `need_m` beside the obstacle at s_obs.
 
@@ -46,11 +46,11 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     frame it lies towards the side, and the path may cross over only beyond it).
     frame: s -> (x, y, normal x, normal y) of the track, the normal towards the side (arrays); the
     circles are tested in the plane through it (None: a straight track, where (s, n) is the plane).
-    n_max: s -> the largest offset towards the side before the track's frame folds (the inside of
-    a curve): the shape is held below it, the circles' keep-out above it if they must.
+    n_bounds: s -> (least, largest) offset before the track's frame folds, on the inside of a
+    curve on either side: the shape is held within them, the circles' keep-out beyond if it must.
     """
     args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump,
-            frame, n_max)
+            frame, n_bounds)
     s, n, lift = _lateral(s_end, *args)
     extend = 0.0
     while lift > LIFT_OK_M and s_end_max is not None and s_end + extend + EXTEND_STEP_M <= s_end_max \
@@ -85,7 +85,7 @@ def _circle_span(s, circle, frame):
 
 
 def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,
-             blend_jump, frame=None, n_max=None):
+             blend_jump, frame=None, n_bounds=None):
     """detour_lateral for one rejoin point as arrays (s, n), and how far the circle lifted the
     path past the obstacle (arrays: the planner makes this within a control cycle)."""
     s, n = _offsets(s_start, s_end, s_obs, need_m)
@@ -119,9 +119,10 @@ def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, 
     elif abs(n_here) > 0.01:
         # From wherever the robot is (the other side, after a detour of its own).
         n = n + (n_here - n) * _fade((s - s_start) / blend)
-    if n_max is not None:
+    if n_bounds is not None:
         # Beyond the fold an offset path runs backwards along the track: a chord, not a detour.
-        n = np.concatenate((n[:1], np.minimum(n[1:], n_max(s[1:]))))
+        low, high = n_bounds(s[1:])
+        n = np.concatenate((n[:1], np.minimum(np.maximum(n[1:], low), high)))
     if keep_clear is None:
         return s, n, 0.0
     s_circle = keep_clear[0]
