@@ -54,6 +54,7 @@ OBSTACLE_AHEAD_M = 1.0  # ahead of the safety distance, for obstacles
 # offset path runs backwards: a chord across the curve): a detour keeps within this part of it.
 FOLD_FRACTION = 0.7
 FOLD_SPAN_M = np.array([-0.4, -0.2, 0.0, 0.2, 0.4])  # where round the obstacle a detour is near its widest
+NEAR_M = 0.3  # a point beside the track is placed on it within this of where the path followed says
 START_M = 0.05  # the robot is at the start of the track until this far along it
 SIDESTEP_SPEED_M_S = 0.2  # slower than this, an obstacle close ahead is stepped round sideways, not a stop
 # The side rule (sensor pairs) counts free space only as far as a detour of this offset reaches:
@@ -220,10 +221,11 @@ class AvoidancePlanner:
             return self._s_track
         return float(np.interp(s_current, *mapping))
 
-    def _in_frame(self, xy, s_track: float) -> tuple[float, float]:
-        """(s, n) of a point near the track at arc length s_track: its offset along the frame's normal."""
-        px, py, nx, ny = self.track.frame_at(np.array([s_track]))
-        return s_track, float((xy[0] - px[0]) * nx[0] + (xy[1] - py[0]) * ny[0])
+    def _near_on_track(self, xy, s_track: float) -> tuple[float, float]:
+        """(s, n) of a point beside the track about s_track (read from the path followed): its
+        nearest point of the track within NEAR_M of there, not of the whole track, which on a
+        curve or where the track passes near itself may lie far ahead or behind."""
+        return self.track.locate((xy[0], xy[1]), between=(s_track - NEAR_M, s_track + NEAR_M))
 
     def sonar_order(self, t: float, pose) -> tuple[int, ...] | None:
         """The sensors the MCU should ping in turn now (sonar_focus.py); None: leave it as it is."""
@@ -544,10 +546,10 @@ class AvoidancePlanner:
         # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
         # would otherwise cut the corner towards the obstacle.
         ref = self.reference(t)
-        s_robot, n_robot = self._in_frame(pose, self._s_track)
         s_cur = self.current.progress(pose)
         s_ref_cur = self.current.locate((ref.x_m, ref.y_m), between=(s_cur - LOOK_BACK_M, s_cur + LOOK_BACK_M))[0]
-        s_ref, n_ref = self._in_frame((ref.x_m, ref.y_m), self._track_s_at(s_ref_cur))
+        s_robot, n_robot = self._near_on_track(pose, self._s_track)
+        s_ref, n_ref = self._near_on_track((ref.x_m, ref.y_m), self._track_s_at(s_ref_cur))
         s_start = min(s_robot, s_ref)
         s_obs, lat_obs = self._on_track((obstacle.x_m, obstacle.y_m))
         s_end = min(track.length_m, s_obs + obstacle.radius_m + self.rejoin)
