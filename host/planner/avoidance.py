@@ -611,6 +611,8 @@ class AvoidancePlanner:
                 return
         # The rest of the track keeps its own points (a straight track needs few).
         beyond = [k for k, si in enumerate(track.s) if si > s_end + STEP_M]
+        if not beyond and s_end < track.length_m - 1e-6:
+            beyond = [len(track.points) - 1]  # a rejoin just short of the end: the track's end is still the goal
         detour = points + [track.points[k] for k in beyond]
         track_s = np.concatenate((grid, [track.s[k] for k in beyond]))
         # Its speed profile is made in the next cycle (_finish_plan): the two halves of the work
