@@ -572,6 +572,9 @@ class AvoidancePlanner:
             return
         n_here = side * n_robot
         keep_out = LIMITED_KEEP_OUT_MARGIN_FRACTION if self.wheels_limited else KEEP_OUT_MARGIN_FRACTION
+        from_rest = self._at_start() and math.hypot(ref.vx_m_s, ref.vy_m_s) < SIDESTEP_SPEED_M_S
+        if from_rest:
+            keep_out = 1.0  # from standstill the margin costs no speed: the whole of it
         keep_clear = (s_obs, side * lat_obs, obstacle.radius_m + self.r_robot + self.margin * keep_out)
         passing = self._avoiding
         keep_below = None
@@ -586,14 +589,16 @@ class AvoidancePlanner:
                                  blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
                                  keep_below=keep_below, frame=self._frame(side),
                                  n_bounds=lambda s: (-track.fold_limit(s, -side, FOLD_FRACTION),
-                                                     track.fold_limit(s, side, FOLD_FRACTION)))
+                                                     track.fold_limit(s, side, FOLD_FRACTION)), from_rest=from_rest)
         s_end = offsets[-1][0]
         self._offsets = offsets
         # Held up by the keep-out to the very end of the track: the detour cannot come back to
         # it, and the robot would end beside the end rather than at it.
         beside = offsets[-1][1]
+        where = "the end of the track is" if s_end >= track.length_m - 1e-6 else \
+            f"the track {s_end - s_obs:.2f} m past the obstacle is still"
         self._ends_beside = None if beside <= ENDS_BESIDE_M else (
-            f"the end of the track is within the keep-out of the obstacle at ({obstacle.x_m:.2f}, "
+            f"{where} within the keep-out of the obstacle at ({obstacle.x_m:.2f}, "
             f"{obstacle.y_m:.2f}): its detour ends {beside:.2f} m beside it")
         grid, lateral = np.array(offsets).T
         points = track.points_at(grid, side * lateral)

@@ -19,7 +19,7 @@ MIN_BLEND_M = 2 * STEP_M  # or over this when the obstacle is closer: nearly a s
 # along the track meanwhile (its wheels split between the two), twice that with its lag.
 CHASE_RUN = 2.0
 LIFT_OK_M = 0.02  # the circle may lift the path past the obstacle this much before the rejoin moves on
-EXTEND_STEP_M, MAX_EXTEND_M = 0.1, 0.3
+EXTEND_STEP_M, FAR_EXTEND_STEP_M, MAX_EXTEND_M = 0.1, 0.25, 1.05
 _SHAPES = 1024  # detour shapes (and grids) kept, by their number of points
 
 
@@ -27,7 +27,7 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
                    widening: bool, previous=None, keep_clear=None,
                    n_reference: float | None = None, blend_jump: bool = False,
                    s_end_max: float | None = None, keep_below=None, frame=None,
-                   n_bounds=None) -> list[tuple[float, float]]:
+                   n_bounds=None, from_rest: bool = False) -> list[tuple[float, float]]:
     """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
     the rejoin, passing `need_m` beside the obstacle at s_obs.
 
@@ -48,14 +48,18 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     circles are tested in the plane through it (None: a straight track, where (s, n) is the plane).
     n_bounds: s -> (least, largest) offset before the track's frame folds, on the inside of a
     curve on either side: the shape is held within them, the circles' keep-out beyond if it must.
+    from_rest: the robot stands (at the start): the keep-out holds from its first step, which may
+    be sideways (an omnidirectional robot needs no run-up to leave the track).
     """
     args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump,
-            frame, n_bounds)
+            frame, n_bounds, from_rest)
     s, n, lift = _lateral(s_end, *args)
     extend = 0.0
-    while lift > LIFT_OK_M and s_end_max is not None and s_end + extend + EXTEND_STEP_M <= s_end_max \
-            and extend < MAX_EXTEND_M:
-        extend += EXTEND_STEP_M
+    while lift > LIFT_OK_M and s_end_max is not None and s_end + extend < s_end_max and extend < MAX_EXTEND_M:
+        # Past MAX_EXTEND_M (enough on a straight track) in longer steps: on a tight curve the
+        # track beyond the obstacle may pass close to it again.
+        step = EXTEND_STEP_M if extend < MAX_EXTEND_M / 2 else FAR_EXTEND_STEP_M
+        extend = min(extend + step, s_end_max - s_end)
         s, n, lift = _lateral(s_end + extend, *args)
     if keep_below is not None:
         low, _, inside = _circle_span(s, keep_below, frame)
@@ -85,7 +89,7 @@ def _circle_span(s, circle, frame):
 
 
 def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,
-             blend_jump, frame=None, n_bounds=None):
+             blend_jump, frame=None, n_bounds=None, from_rest=False):
     """detour_lateral for one rejoin point as arrays (s, n), and how far the circle lifted the
     path past the obstacle (arrays: the planner makes this within a control cycle)."""
     s, n = _offsets(s_start, s_end, s_obs, need_m)
@@ -103,6 +107,8 @@ def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, 
     blend = min(BLEND_M, (s_end - s_start) / 2)
     # Where the robot's disc would first reach the obstacle's: a blend towards it ends before.
     step_blend = blend if keep_clear is None else min(blend, max(MIN_BLEND_M, keep_clear[0] - keep_clear[2] - s_start))
+    if from_rest:
+        step_blend = 1e-9
     if widening:
         # From where the robot or its reference is beside the track, whichever is further out,
         # never back inside the wider shape. Where the shape widened beyond both, a robot whose
@@ -126,8 +132,11 @@ def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, 
     if keep_clear is None:
         return s, n, 0.0
     s_circle = keep_clear[0]
-    _, out, crosses = _circle_span(s, keep_clear, frame)
-    inside = (s >= s_start + step_blend) & crosses
+    low, out, crosses = _circle_span(s, keep_clear, frame)
+    # A circle that reaches across the track holds the path out beyond it; one wholly beside the
+    # track only where the path would be inside it (on a curve a normal line far along the track
+    # may pass through it with the track itself clear of it).
+    inside = (s >= s_start + step_blend) & crosses & ((low <= 0.0) | (n >= low))
     lifted = inside & (out > n)
     past = lifted & (s > s_circle)
     lift = float(np.max(out[past] - n[past])) if past.any() else 0.0
