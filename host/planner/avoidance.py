@@ -150,6 +150,7 @@ class AvoidancePlanner:
         self._heading = 0.0  # the robot's heading when the side is chosen (_sensor_towards)
         self._s_track = 0.0  # the robot's progress along the track, kept every cycle
         self._pose = None  # the latest pose (the side sensors' echoes are placed from it)
+        self._room_asked = None  # the last _room answer, by what it was asked of
 
     # ---- the reference the controller follows -----------------------------------------
     def _set_reference(self, trajectory, t0: float, index: PathIndex, track_s=None, hold: bool = False) -> None:
@@ -443,6 +444,9 @@ class AvoidancePlanner:
         what bounds it: the walls of a known room, the latest echo of each sensor looking to that
         side (but the obstacle's own), else avoidance.max_offset_m. An omnidirectional robot
         needs no more room than its disc and the margin."""
+        key = (id(obstacle), side, s_obs, self._pose)
+        if self._room_asked is not None and self._room_asked[0] == key:
+            return self._room_asked[1]  # asked again in the same cycle (the side's choice, then the plan)
         room, bound = self.max_offset, f"avoidance.max_offset_m = {self.max_offset:g} m"
         clear = self.r_robot + self.margin / 2
         s = s_obs + FOLD_SPAN_M
@@ -453,19 +457,21 @@ class AvoidancePlanner:
                 room, bound = wall, "room's walls"
         pose = self._pose
         if pose is not None:
-            i = int(np.argmin(np.abs(s - s_obs)))
             for sensor, reading in self.latest.items():
                 if reading is None:
                     continue
                 angle = pose[2] + self.sensors[sensor]
-                if side * (math.cos(angle) * nx[i] + math.sin(angle) * ny[i]) < SIDE_LOOK_SIN:
+                if side * (math.cos(angle) * nx[2] + math.sin(angle) * ny[2]) < SIDE_LOOK_SIN:
                     continue
                 point, _ = echo_point(pose, self.sensors[sensor], self.mount, reading)
                 if obstacle.near(point, JOIN_M):
                     continue
-                s_p, n_p = self._on_track(point)
-                if side * n_p > 0 and abs(s_p - s_obs) < self.safety + obstacle.radius_m and side * n_p - clear < room:
+                # Placed in the track's frame abeam the obstacle (along its normal and its tangent).
+                wx, wy = point[0] - px[2], point[1] - py[2]
+                n_p, along = wx * nx[2] + wy * ny[2], wx * ny[2] - wy * nx[2]
+                if side * n_p > 0 and abs(along) < self.safety + obstacle.radius_m and side * n_p - clear < room:
                     room, bound = side * n_p - clear, f"echo {abs(n_p):.2f} m beside the track"
+        self._room_asked = (key, (room, bound))
         return room, bound
 
     def _fold_room(self, s_m: float, side: int) -> float:
@@ -690,6 +696,10 @@ TURN_BACK_COS = math.cos(math.radians(100))  # a step turning back by more than 
 def _unfolded(points) -> np.ndarray:
     """The indices of the points kept when every step that turns back on the path so far is left out."""
     xy = np.asarray(points, dtype=float)
+    d = np.diff(xy, axis=0)
+    a, b = d[:-1], d[1:]
+    if not np.any((a * b).sum(axis=1) < TURN_BACK_COS * np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])):
+        return np.arange(len(xy))  # no step turns back (the common case: answered without the loop)
     kept = [0]
     for k in range(1, len(xy)):
         step = xy[k] - xy[kept[-1]]
