@@ -114,6 +114,8 @@ class AvoidancePlanner:
         # A detour spans an obstacle and its approach and rejoin, a chain of them a few: no more
         # than the track, and rarely more than a few metres.
         prepare_shapes(min(self.track.length_m, LONGEST_PREPARED_DETOUR_M))
+        for side in (1, -1):
+            self.track.fold_limit(np.zeros(1), side, FOLD_FRACTION)  # the track's frame, made before the run
         track = from_path("track", self.track.points, cruise_m_s, accel_m_s2)
         self._weave_t0 = 0.0
         self._after_sweep = None

@@ -39,9 +39,24 @@ class PathIndex:
         self._safe_seg2 = np.where(self._seg2 > 0, self._seg2, np.inf)
         self._hint = 0
         self._progress_of, self._progress = None, 0.0
-        self._normals, self._curvature = _vertex_frame(np.array(self.s), xy)
+        self._frame = None  # (normals, curvature) at the vertices, made when first asked for
         self._sharpest: dict = {}
         self._located: dict = {}  # whole-path answers by point: the planner asks again for the same obstacle
+
+    @property
+    def _normals(self) -> np.ndarray:
+        return self._vertex_frame()[0]
+
+    @property
+    def _curvature(self) -> np.ndarray:
+        return self._vertex_frame()[1]
+
+    def _vertex_frame(self):
+        # A detour's index is searched, never offset from: its frame is not made. The planner
+        # makes the track's before the run (fold_limit).
+        if self._frame is None:
+            self._frame = _vertex_frame(np.array(self.s), np.array(self.points, dtype=float).reshape(-1, 2))
+        return self._frame
 
     @property
     def length_m(self) -> float:
