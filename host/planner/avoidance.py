@@ -53,6 +53,7 @@ OBSTACLE_AHEAD_M = 1.0  # ahead of the safety distance, for obstacles
 # On the inside of a curve an offset beyond the radius of curvature folds the track's frame (the
 # offset path runs backwards: a chord across the curve): a detour keeps within this part of it.
 FOLD_FRACTION = 0.7
+STRAIGHT_CURVATURE = 1e-6  # 1/m: a track nowhere more curved than this is straight
 FOLD_SPAN_M = np.array([-0.4, -0.2, 0.0, 0.2, 0.4])  # where round the obstacle a detour is near its widest
 NEAR_M = 0.3  # a point beside the track is placed on it within this of where the path followed says
 START_M = 0.05  # the robot is at the start of the track until this far along it
@@ -116,6 +117,8 @@ class AvoidancePlanner:
         prepare_shapes(min(self.track.length_m, LONGEST_PREPARED_DETOUR_M))
         for side in (1, -1):
             self.track.fold_limit(np.zeros(1), side, FOLD_FRACTION)  # the track's frame, made before the run
+        # On a straight track (s, n) is the plane: the detour's shape skips the frame's work.
+        self._straight = float(np.max(np.abs(self.track._curvature), initial=0.0)) < STRAIGHT_CURVATURE
         track = from_path("track", self.track.points, cruise_m_s, accel_m_s2)
         self._weave_t0 = 0.0
         self._after_sweep = None
@@ -595,9 +598,10 @@ class AvoidancePlanner:
                                  n_here, widening=keep_side, previous=self._offsets if merge else None,
                                  keep_clear=keep_clear, n_reference=side * n_ref,
                                  blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
-                                 keep_below=keep_below, frame=self._frame(side),
-                                 n_bounds=lambda s: (-track.fold_limit(s, -side, FOLD_FRACTION),
-                                                     track.fold_limit(s, side, FOLD_FRACTION)), from_rest=from_rest)
+                                 keep_below=keep_below, frame=None if self._straight else self._frame(side),
+                                 n_bounds=None if self._straight else (
+                                     lambda s: (-track.fold_limit(s, -side, FOLD_FRACTION),
+                                                track.fold_limit(s, side, FOLD_FRACTION))), from_rest=from_rest)
         s_end = offsets[-1][0]
         self._offsets = offsets
         # Held up by the keep-out to the very end of the track: the detour cannot come back to
