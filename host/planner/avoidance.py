@@ -19,6 +19,7 @@ import numpy as np
 
 from host.control.base import RefPoint, wrap_angle
 from host.planner.detour import STEP_M, Hold, detour_lateral, prepare_shapes
+from host.planner.fold import closest, unfolded
 from host.planner.obstacles import CONE_HALF_TAN, Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
 from host.planner.room import Walls
@@ -118,7 +119,7 @@ class AvoidancePlanner:
         for side in (1, -1):
             self.track.fold_limit(np.zeros(1), side, FOLD_FRACTION)  # the track's frame, made before the run
         # On a straight track (s, n) is the plane: the detour's shape skips the frame's work.
-        self._straight = float(np.max(np.abs(self.track._curvature), initial=0.0)) < STRAIGHT_CURVATURE
+        self._straight = self.track.sharpest_curvature_per_m < STRAIGHT_CURVATURE
         track = from_path("track", self.track.points, cruise_m_s, accel_m_s2)
         self._weave_t0 = 0.0
         self._after_sweep = None
@@ -614,14 +615,14 @@ class AvoidancePlanner:
             f"{obstacle.y_m:.2f}): its detour ends {beside:.2f} m beside it")
         grid, lateral = np.array(offsets).T
         points = track.points_at(grid, side * lateral)
-        kept = _unfolded(points)
+        kept = unfolded(points)
         if len(kept) < len(points):
             # Where the keep-out held it beyond the fold of a sharp curve, the path ran back on
             # itself: those points are left out (the grid keeps its arc lengths for the rest). If
             # what is left comes within the obstacle's keep-out, no detour fits the curve here.
             points = [points[k] for k in kept]
             grid = grid[kept]
-            if _closest(points[1:], (obstacle.x_m, obstacle.y_m)) < keep_clear[2] - WIDEN_M:
+            if closest(points[1:], (obstacle.x_m, obstacle.y_m)) < keep_clear[2] - WIDEN_M:
                 self._stop(t, pose, f"detour blocked: round the obstacle at ({obstacle.x_m:.2f}, "
                                     f"{obstacle.y_m:.2f}) no detour on the {'left' if side > 0 else 'right'} "
                                     f"fits the track's curve")
@@ -693,39 +694,3 @@ class AvoidancePlanner:
         self.stopped = reason
         self.mode = "stopped"
         self.events.append(AvoidanceEvent(t, "stop", dict(reason=reason, x_m=pose[0], y_m=pose[1])))
-
-
-
-TURN_BACK_COS = math.cos(math.radians(100))  # a step turning back by more than this from the last runs backwards
-
-
-def _unfolded(points) -> np.ndarray:
-    """The indices of the points kept when every step that turns back on the path so far is left out."""
-    xy = np.asarray(points, dtype=float)
-    d = np.diff(xy, axis=0)
-    a, b = d[:-1], d[1:]
-    if not np.any((a * b).sum(axis=1) < TURN_BACK_COS * np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])):
-        return np.arange(len(xy))  # no step turns back (the common case: answered without the loop)
-    kept = [0]
-    for k in range(1, len(xy)):
-        step = xy[k] - xy[kept[-1]]
-        length = math.hypot(step[0], step[1])
-        if length < 1e-6:
-            continue
-        if len(kept) >= 2:
-            last = xy[kept[-1]] - xy[kept[-2]]
-            if (step[0] * last[0] + step[1] * last[1]) < TURN_BACK_COS * length * math.hypot(last[0], last[1]):
-                continue
-        kept.append(k)
-    if kept[-1] != len(xy) - 1:
-        kept.append(len(xy) - 1)  # the rejoin stays
-    return np.array(kept)
-
-
-def _closest(points, centre) -> float:
-    """The least distance from the polyline to a point."""
-    xy = np.asarray(points, dtype=float)
-    a, d = xy[:-1], np.diff(xy, axis=0)
-    w = np.asarray(centre, dtype=float) - a
-    f = np.clip((w * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-12), 0.0, 1.0)
-    return float(np.min(np.hypot(w[:, 0] - f * d[:, 0], w[:, 1] - f * d[:, 1])))

@@ -59,6 +59,11 @@ class PathIndex:
         return self._frame
 
     @property
+    def sharpest_curvature_per_m(self) -> float:
+        """The largest curvature anywhere along the path (0 for a straight one)."""
+        return float(np.max(np.abs(self._curvature), initial=0.0))
+
+    @property
     def length_m(self) -> float:
         return self.s[-1]
 
