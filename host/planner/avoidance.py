@@ -118,6 +118,7 @@ class AvoidancePlanner:
         prepare_shapes(min(self.track.length_m, LONGEST_PREPARED_DETOUR_M))
         for side in (1, -1):
             self.track.fold_limit(np.zeros(1), side, FOLD_FRACTION)  # the track's frame, made before the run
+        self.track.frame_at(np.zeros(1))
         # On a straight track (s, n) is the plane: the detour's shape skips the frame's work.
         self._straight = self.track.sharpest_curvature_per_m < STRAIGHT_CURVATURE
         track = from_path("track", self.track.points, cruise_m_s, accel_m_s2)

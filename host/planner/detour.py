@@ -19,7 +19,8 @@ MIN_BLEND_M = 2 * STEP_M  # or over this when the obstacle is closer: nearly a s
 # along the track meanwhile (its wheels split between the two), twice that with its lag.
 CHASE_RUN = 2.0
 LIFT_OK_M = 0.02  # the circle may lift the path past the obstacle this much before the rejoin moves on
-EXTEND_STEP_M, FAR_EXTEND_STEP_M, MAX_EXTEND_M = 0.1, 0.25, 1.05
+STRAIGHT_EXTENDS_M = (0.1, 0.2, 0.3)  # how far the rejoin moves on, in turn, while the circle holds the path up
+CURVED_EXTENDS_M = (0.1, 0.3, 1.05)
 _SHAPES = 1024  # detour shapes (and grids) kept, by their number of points
 
 
@@ -54,13 +55,13 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump,
             frame, n_bounds, from_rest)
     s, n, lift = _lateral(s_end, *args)
-    extend = 0.0
-    while lift > LIFT_OK_M and s_end_max is not None and s_end + extend < s_end_max and extend < MAX_EXTEND_M:
-        # Past MAX_EXTEND_M (enough on a straight track) in longer steps: on a tight curve the
-        # track beyond the obstacle may pass close to it again.
-        step = EXTEND_STEP_M if extend < MAX_EXTEND_M / 2 else FAR_EXTEND_STEP_M
-        extend = min(extend + step, s_end_max - s_end)
-        s, n, lift = _lateral(s_end + extend, *args)
+    # On a straight track the rejoin moves on in short steps; on a curve (its shape costs more to
+    # make) in two, the second far: beyond a tight curve the track may pass close to it again.
+    for extend in (STRAIGHT_EXTENDS_M if frame is None else CURVED_EXTENDS_M):
+        if lift <= LIFT_OK_M or s_end_max is None or s_end + extend > s_end_max + 1e-9 and (
+                frame is None or s_end >= s_end_max):
+            break
+        s, n, lift = _lateral(min(s_end + extend, s_end_max), *args)
     if keep_below is not None:
         low, _, inside = _circle_span(s, keep_below, frame)
         n = np.where(inside, np.minimum(n, low), n)

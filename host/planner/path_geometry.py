@@ -40,6 +40,7 @@ class PathIndex:
         self._hint = 0
         self._progress_of, self._progress = None, 0.0
         self._frame = None  # (normals, curvature) at the vertices, made when first asked for
+        self._interp = None  # the vertices' arc lengths, coordinates and normals as arrays (frame_at)
         self._sharpest: dict = {}
         self._located: dict = {}  # whole-path answers by point: the planner asks again for the same obstacle
 
@@ -166,17 +167,19 @@ class PathIndex:
         return list(zip(x.tolist(), y.tolist()))
 
     def frame_at(self, s):
-        """(x, y, normal x, normal y) at arc lengths s (an array): the track's own frame."""
-        s = np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length_m)
-        i = np.minimum(np.maximum(np.searchsorted(self._s0, s, side="right") - 1, 0), len(self._s0) - 1)
-        seg = np.where(self._span[i] > 0, self._span[i], 1.0)
-        f = (s - self._s0[i]) / seg
-        a, b = self._normals[i], self._normals[i + 1]
-        nx, ny = a[:, 0] + f * (b[:, 0] - a[:, 0]), a[:, 1] + f * (b[:, 1] - a[:, 1])
+        """(x, y, normal x, normal y) at arc lengths s (an array): the track's own frame (linear
+        along each segment, its normal blended between the vertices'; np.interp: the detour's
+        shape asks this several times within a control cycle)."""
+        s = np.asarray(s, dtype=float)
+        if self._interp is None:
+            normals = self._normals
+            self._interp = (np.asarray(self.s), np.array([p[0] for p in self.points]),
+                            np.array([p[1] for p in self.points]), normals[:, 0].copy(), normals[:, 1].copy())
+        s_v, x_v, y_v, nx_v, ny_v = self._interp
+        nx, ny = np.interp(s, s_v, nx_v), np.interp(s, s_v, ny_v)
         norm = np.hypot(nx, ny)
         norm = np.where(norm > 0, norm, 1.0)
-        return (self._start[i, 0] + f * self._delta[i, 0], self._start[i, 1] + f * self._delta[i, 1],
-                nx / norm, ny / norm)
+        return np.interp(s, s_v, x_v), np.interp(s, s_v, y_v), nx / norm, ny / norm
 
     def fold_limit(self, s, side: int, fraction: float):
         """The largest offset towards `side` (+1 left) at arc lengths s before the offset path
