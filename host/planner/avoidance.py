@@ -651,6 +651,7 @@ class AvoidancePlanner:
         def frame(s):
             x, y, nx, ny = self.track.frame_at(s)
             return x, y, side * nx, side * ny
+        frame.centres = {}  # the circles' centres in the plane, made once for the plan (detour._centre)
         return frame
 
     def _finish_plan(self, t: float) -> None:

@@ -78,8 +78,7 @@ def _circle_span(s, circle, frame):
         half = np.sqrt(np.where(inside, radius * radius - (s - s_c) ** 2, 0.0))
         return n_c - half, n_c + half, inside
     px, py, nx, ny = frame(s)
-    cx, cy, cnx, cny = frame(np.array([s_c]))
-    cx, cy = float(cx[0] + n_c * cnx[0]), float(cy[0] + n_c * cny[0])
+    cx, cy = _centre(frame, s_c, n_c)
     wx, wy = px - cx, py - cy
     a = wx * nx + wy * ny
     disc = a * a - (wx * wx + wy * wy - radius * radius)
@@ -87,6 +86,20 @@ def _circle_span(s, circle, frame):
     inside = (disc > 0) & (np.abs(s - s_c) < 2 * radius)
     root = np.sqrt(np.where(inside, disc, 0.0))
     return -a - root, -a + root, inside
+
+
+def _centre(frame, s_c: float, n_c: float) -> tuple[float, float]:
+    """A circle's centre in the plane from its (s, n), remembered by the frame (the shape is made
+    a few times over as the rejoin moves on, round the same circle)."""
+    known = getattr(frame, "centres", None)
+    key = (s_c, n_c)
+    if known is not None and key in known:
+        return known[key]
+    x, y, nx, ny = frame(np.array([s_c]))
+    centre = (float(x[0] + n_c * nx[0]), float(y[0] + n_c * ny[0]))
+    if known is not None:
+        known[key] = centre
+    return centre
 
 
 def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,

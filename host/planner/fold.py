@@ -16,17 +16,20 @@ def unfolded(points) -> np.ndarray:
     a, b = d[:-1], d[1:]
     if not np.any((a * b).sum(axis=1) < TURN_BACK_COS * np.hypot(a[:, 0], a[:, 1]) * np.hypot(b[:, 0], b[:, 1])):
         return np.arange(len(xy))  # no step turns back (the common case: answered without the loop)
+    # Plain floats: the loop runs within a control cycle, and numpy's scalars cost more than the work.
+    pts = [(float(x), float(y)) for x, y in points]
     kept = [0]
-    for k in range(1, len(xy)):
-        step = xy[k] - xy[kept[-1]]
-        length = math.hypot(step[0], step[1])
+    lx = ly = 0.0  # the last kept step
+    for k in range(1, len(pts)):
+        px, py = pts[kept[-1]]
+        sx, sy = pts[k][0] - px, pts[k][1] - py
+        length = math.hypot(sx, sy)
         if length < 1e-6:
             continue
-        if len(kept) >= 2:
-            last = xy[kept[-1]] - xy[kept[-2]]
-            if (step[0] * last[0] + step[1] * last[1]) < TURN_BACK_COS * length * math.hypot(last[0], last[1]):
-                continue
+        if len(kept) >= 2 and sx * lx + sy * ly < TURN_BACK_COS * length * math.hypot(lx, ly):
+            continue
         kept.append(k)
+        lx, ly = sx, sy
     if kept[-1] != len(xy) - 1:
         kept.append(len(xy) - 1)  # the rejoin stays
     return np.array(kept)
