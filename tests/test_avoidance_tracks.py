@@ -121,3 +121,12 @@ def test_progress_along_a_figure_eight_stays_on_its_branch_through_the_crossing(
     s_seen = [index.progress(index.point_at(s, 0.02)) for s in np.arange(0.0, index.length_m, 0.01)]
     assert all(b >= a - 1e-9 for a, b in zip(s_seen, s_seen[1:]))
     assert s_seen[-1] == pytest.approx(index.length_m, abs=0.02)
+
+
+def test_a_start_whose_way_ahead_no_sensor_looks_along_is_looked_round_first(tmp_path):
+    # The figure eight leaves at 45 degrees, between the sensors at 0 and 60: an obstacle 0.6 m
+    # along it, 0.22 m from the robot's disc, was first echoed 6 cm away and driven into.
+    reference = load_reference("figure8", 0.3, ROBOT)
+    o = outcome(tmp_path, on_track(reference, (0.6, 0.0, 0.15)), "figure8", 1, 0.3)
+    assert_passed(o, rejoin_m=0.03)
+    assert o["kinds"][:2] == ["look", "swept"], o

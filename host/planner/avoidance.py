@@ -157,6 +157,7 @@ class AvoidancePlanner:
         self._heading = 0.0  # the robot's heading when the side is chosen (_sensor_towards)
         self._s_track = 0.0  # the robot's progress along the track, kept every cycle
         self._pose = None  # the latest pose (the side sensors' echoes are placed from it)
+        self._pose_at_start = None  # the first pose: whether the way ahead is seen from it
         self._room_asked = None  # the last _room answer, by what it was asked of
 
     # ---- the reference the controller follows -----------------------------------------
@@ -200,6 +201,10 @@ class AvoidancePlanner:
         # the robot, or on a dense track the first detour would start where the search began.
         self._s_track = self._track_s_at(self.current.progress(pose))
         self._pose = pose
+        if self._pose_at_start is None:
+            self._pose_at_start = pose
+            if self.mode == "track" and self._start_unseen(pose) and self._look_first(t, pose):
+                return
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             if self._ends_beside:
                 self._stop(t, pose, self._ends_beside)
@@ -349,15 +354,24 @@ class AvoidancePlanner:
         self._plan_detour(t, pose, blocking, motion)
         return self.mode != "track"
 
+    def _start_unseen(self, pose) -> bool:
+        """Whether the way the track leaves the start lies between the sensors' cones, as the robot
+        stands (the figure eight leaves at 45 degrees, between the sensors at 0 and 60): what is
+        on the track just ahead may not echo until the robot is at it."""
+        # More than a cone's width off every sensor's axis: within it the cone's edge still looks
+        # along the way ahead (hand_drawn.csv leaves 5.6 degrees off a sensor's axis).
+        cone = 2 * math.atan(CONE_HALF_TAN)
+        return all(abs(wrap_angle(pose[2] + a - self._start_direction)) > cone for a in self.sensors)
+
     def _at_start(self) -> bool:
         """Whether the robot still stands at the track's start (or has barely left it)."""
         return self._s_track < START_M and self.current is not None and self._current_track_s is None
 
     def _look_first(self, t: float, pose) -> bool:
-        """An obstacle within the safety distance while the robot stands at the start: it looks
-        round first, in the paper's 15-degree steps (every sensor pings at each), so the obstacle
-        is sized and the sides seen before it moves; then it goes round, sideways if need be.
-        True if the look began."""
+        """An obstacle within the safety distance while the robot stands at the start, or a start
+        whose way ahead no sensor looks along: it looks round first, in the paper's 15-degree
+        steps (every sensor pings at each), so an obstacle is seen and sized and the sides seen
+        before it moves; then it goes round, sideways if need be. True if the look began."""
         if self._start_swept or not self._at_start():
             return False
         self._start_swept = True
