@@ -1,4 +1,9 @@
-"""The detour's shape in the track's frame: the smoothed half-ellipse, widened, merged and blended from the robot."""
+"""The detour's shape in the track's frame: the smoothed half-ellipse, widened, merged and blended from the robot.
+
+The shape is made in the track's arc length s and normal offset n (towards the detour's side);
+on a curve the circles it keeps out of are tested where they truly are, in the plane, through
+the track's frame, and the offset is held below the fold of the frame on the inside of a curve.
+"""
 from __future__ import annotations
 
 import functools
@@ -14,14 +19,16 @@ MIN_BLEND_M = 2 * STEP_M  # or over this when the obstacle is closer: nearly a s
 # along the track meanwhile (its wheels split between the two), twice that with its lag.
 CHASE_RUN = 2.0
 LIFT_OK_M = 0.02  # the circle may lift the path past the obstacle this much before the rejoin moves on
-EXTEND_STEP_M, MAX_EXTEND_M = 0.1, 0.3
+STRAIGHT_EXTENDS_M = (0.1, 0.2, 0.3)  # how far the rejoin moves on, in turn, while the circle holds the path up
+CURVED_EXTENDS_M = (0.1, 0.3, 1.05)
 _SHAPES = 1024  # detour shapes (and grids) kept, by their number of points
 
 
 def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_bump: float, n_here: float,
                    widening: bool, previous=None, keep_clear=None,
                    n_reference: float | None = None, blend_jump: bool = False,
-                   s_end_max: float | None = None, keep_below=None) -> list[tuple[float, float]]:
+                   s_end_max: float | None = None, keep_below=None, frame=None,
+                   n_bounds=None, from_rest: bool = False) -> list[tuple[float, float]]:
     """(s, n) from the robot's place on the track (s_start, offset n_here towards the side) to
     the rejoin, passing `need_m` beside the obstacle at s_obs.
 
@@ -38,23 +45,65 @@ def detour_lateral(s_start: float, s_end: float, s_obs: float, need_m: float, s_
     which the robot overshoots). keep_below: (s, n, radius) of a circle the path must pass on the
     near side of, the obstacle being passed when a slalom starts beside it (in this detour's
     frame it lies towards the side, and the path may cross over only beyond it).
+    frame: s -> (x, y, normal x, normal y) of the track, the normal towards the side (arrays); the
+    circles are tested in the plane through it (None: a straight track, where (s, n) is the plane).
+    n_bounds: s -> (least, largest) offset before the track's frame folds, on the inside of a
+    curve on either side: the shape is held within them, the circles' keep-out beyond if it must.
+    from_rest: the robot stands (at the start): the keep-out holds from its first step, which may
+    be sideways (an omnidirectional robot needs no run-up to leave the track).
     """
-    args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump)
+    args = (s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference, blend_jump,
+            frame, n_bounds, from_rest)
     s, n, lift = _lateral(s_end, *args)
-    extend = 0.0
-    while lift > LIFT_OK_M and s_end_max is not None and s_end + extend + EXTEND_STEP_M <= s_end_max \
-            and extend < MAX_EXTEND_M:
-        extend += EXTEND_STEP_M
-        s, n, lift = _lateral(s_end + extend, *args)
+    # On a straight track the rejoin moves on in short steps; on a curve (its shape costs more to
+    # make) in two, the second far: beyond a tight curve the track may pass close to it again.
+    for extend in (STRAIGHT_EXTENDS_M if frame is None else CURVED_EXTENDS_M):
+        if lift <= LIFT_OK_M or s_end_max is None or s_end + extend > s_end_max + 1e-9 and (
+                frame is None or s_end >= s_end_max):
+            break
+        s, n, lift = _lateral(min(s_end + extend, s_end_max), *args)
     if keep_below is not None:
-        s_c, n_c, radius = keep_below
-        inside = np.abs(s - s_c) < radius
-        n = np.where(inside, np.minimum(n, n_c - np.sqrt(np.where(inside, radius * radius - (s - s_c) ** 2, 0.0))), n)
+        low, _, inside = _circle_span(s, keep_below, frame)
+        n = np.where(inside, np.minimum(n, low), n)
     return list(zip(s.tolist(), n.tolist()))
 
 
+def _circle_span(s, circle, frame):
+    """Along each s's normal line, the offsets (low, high) between which it crosses the circle
+    (s_c, n_c, radius), and where it does. In the plane through the track's frame: on the inside
+    of a curve the normals converge, and a circle spans more of the track there than its radius."""
+    s_c, n_c, radius = circle
+    if frame is None:
+        inside = np.abs(s - s_c) < radius
+        half = np.sqrt(np.where(inside, radius * radius - (s - s_c) ** 2, 0.0))
+        return n_c - half, n_c + half, inside
+    px, py, nx, ny = frame(s)
+    cx, cy = _centre(frame, s_c, n_c)
+    wx, wy = px - cx, py - cy
+    a = wx * nx + wy * ny
+    disc = a * a - (wx * wx + wy * wy - radius * radius)
+    # Only near the circle along the track: a far branch of the track may also point at it.
+    inside = (disc > 0) & (np.abs(s - s_c) < 2 * radius)
+    root = np.sqrt(np.where(inside, disc, 0.0))
+    return -a - root, -a + root, inside
+
+
+def _centre(frame, s_c: float, n_c: float) -> tuple[float, float]:
+    """A circle's centre in the plane from its (s, n), remembered by the frame (the shape is made
+    a few times over as the rejoin moves on, round the same circle)."""
+    known = getattr(frame, "centres", None)
+    key = (s_c, n_c)
+    if known is not None and key in known:
+        return known[key]
+    x, y, nx, ny = frame(np.array([s_c]))
+    centre = (float(x[0] + n_c * nx[0]), float(y[0] + n_c * ny[0]))
+    if known is not None:
+        known[key] = centre
+    return centre
+
+
 def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, keep_clear, n_reference,
-             blend_jump):
+             blend_jump, frame=None, n_bounds=None, from_rest=False):
     """detour_lateral for one rejoin point as arrays (s, n), and how far the circle lifted the
     path past the obstacle (arrays: the planner makes this within a control cycle)."""
     s, n = _offsets(s_start, s_end, s_obs, need_m)
@@ -72,6 +121,8 @@ def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, 
     blend = min(BLEND_M, (s_end - s_start) / 2)
     # Where the robot's disc would first reach the obstacle's: a blend towards it ends before.
     step_blend = blend if keep_clear is None else min(blend, max(MIN_BLEND_M, keep_clear[0] - keep_clear[2] - s_start))
+    if from_rest:
+        step_blend = 1e-9
     if widening:
         # From where the robot or its reference is beside the track, whichever is further out,
         # never back inside the wider shape. Where the shape widened beyond both, a robot whose
@@ -88,11 +139,18 @@ def _lateral(s_end, s_start, s_obs, need_m, s_bump, n_here, widening, previous, 
     elif abs(n_here) > 0.01:
         # From wherever the robot is (the other side, after a detour of its own).
         n = n + (n_here - n) * _fade((s - s_start) / blend)
+    if n_bounds is not None:
+        # Beyond the fold an offset path runs backwards along the track: a chord, not a detour.
+        low, high = n_bounds(s[1:])
+        n = np.concatenate((n[:1], np.minimum(np.maximum(n[1:], low), high)))
     if keep_clear is None:
         return s, n, 0.0
-    s_circle, n_obs, radius = keep_clear
-    inside = (s >= s_start + step_blend) & (np.abs(s - s_circle) < radius)
-    out = n_obs + np.sqrt(np.where(inside, radius * radius - (s - s_circle) ** 2, 0.0))
+    s_circle = keep_clear[0]
+    low, out, crosses = _circle_span(s, keep_clear, frame)
+    # A circle that reaches across the track holds the path out beyond it; one wholly beside the
+    # track only where the path would be inside it (on a curve a normal line far along the track
+    # may pass through it with the track itself clear of it).
+    inside = (s >= s_start + step_blend) & crosses & ((low <= 0.0) | (n >= low))
     lifted = inside & (out > n)
     past = lifted & (s > s_circle)
     lift = float(np.max(out[past] - n[past])) if past.any() else 0.0
