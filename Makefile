@@ -13,7 +13,7 @@ ARDUINO_CORE := $(ARDUINO_AVR)/cores/arduino
 ARDUINO_VARIANT := $(ARDUINO_AVR)/variants/mega
 # Debian's arduino-core-avr 1.8.7, as the Arduino IDE defines it.
 ARDUINO_VERSION := 10807
-DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config gdb-avr doctest-dev gcc g++ make
+DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config gdb-avr doctest-dev gcc g++ make chromium
 
 BUILD_ID := $(shell printf '%d' 0x$$(git rev-parse --short=8 HEAD 2>/dev/null || echo 0))
 
