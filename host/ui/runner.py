@@ -13,7 +13,7 @@ from host.ui.motor_record import MotorRecord
 from host.ui.pausable import PausablePlanner
 
 HEARTBEAT_TIMEOUT_S = 0.3  # the page beats every 0.1 s: three beats missed and the run stops
-FRAME_PERIOD_S = 1 / 30  # frames are built this often at most (the page's view needs >= 20/s)
+FRAME_PERIOD_S = 0.025  # frames are built at most this often: every second 15 ms cycle, 33 a second (the view needs >= 20)
 
 
 class RunBusy(RuntimeError):

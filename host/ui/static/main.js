@@ -19,6 +19,8 @@ const proto = location.protocol === "https:" ? "wss" : "ws";
 const socket = new WebSocket(`${proto}://${location.host}/ws`);
 
 function send(message) { if (socket.readyState === WebSocket.OPEN) socket.send(JSON.stringify(message)); }
+ui.send = send;  // what the page's buttons send, reachable for the tests (a watcher's refused Go)
+ui.toPx = (x, y) => plan.toPx(x, y);  // world metres to canvas pixels, for the tests' mouse strokes
 
 socket.addEventListener("message", (event) => {
   const m = JSON.parse(event.data);
