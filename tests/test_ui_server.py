@@ -131,3 +131,51 @@ def test_the_command_refuses_an_open_address_without_a_token(capsys):
     assert "at least 16 characters" in capsys.readouterr().err
     assert main(["ui", "--port", "emu://no_such_world"]) == 2
     assert capsys.readouterr().err.startswith("kiwi ui: --port emu://no_such_world:")
+
+
+def test_driving_by_hand_obeys_the_limits_and_the_deadman(served):
+    server, host, _hub = served()
+    with ws_client.connect(server.url.replace("http", "ws") + "ws") as ws:
+        json.loads(ws.recv(timeout=5))
+        ws.send('{"type": "drive", "vx_m_s": 0.2, "vy_m_s": 0, "wz_rad_s": 0}')
+        assert "not driving by hand" in _until(ws, "error")["message"]
+        ws.send('{"type": "hand"}')
+        while host.frame is None:  # the link opens; the page beats meanwhile
+            ws.send('{"type": "heartbeat"}')
+            time.sleep(0.05)
+        ws.send('{"type": "drive", "vx_m_s": 3.0, "vy_m_s": 0, "wz_rad_s": 0}')
+        ws.send('{"type": "heartbeat"}')
+        assert "beyond the robot's limit" in _until(ws, "error")["message"]
+        for _ in range(20):  # 1 s of a held key
+            ws.send('{"type": "heartbeat"}')
+            ws.send('{"type": "drive", "vx_m_s": 0.2, "vy_m_s": 0, "wz_rad_s": 0}')
+            time.sleep(0.05)
+        released = host.frame["truth"]
+        assert released[0] > 0.1  # it drove forwards
+        for _ in range(30):  # the key let go: heartbeats only
+            ws.send('{"type": "heartbeat"}')
+            time.sleep(0.05)
+        settled = host.frame["truth"]
+        time.sleep(0.5)
+        ws.send('{"type": "heartbeat"}')
+        assert math.dist(host.frame["truth"][:2], settled[:2]) < 0.005  # at rest: the deadman took the twist away
+        assert settled[0] - released[0] < 0.15
+        ws.send('{"type": "stop"}')
+        assert host.wait(5)
+    assert host.summary["kind"] == "hand" and host.summary["collisions"] == 0
+
+
+def test_the_sweep_merges_its_echoes_into_a_scan_of_the_first_obstacle(served):
+    server, host, _hub = served()
+    with ws_client.connect(server.url.replace("http", "ws") + "ws") as ws:
+        json.loads(ws.recv(timeout=5))
+        ws.send('{"type": "sweep"}')
+        while host.state != "idle" or host.summary is None:
+            ws.send('{"type": "heartbeat"}')
+            time.sleep(0.05)
+    assert host.summary["kind"] == "sweep" and host.summary["stopped_by"] == "done"
+    points = host.scan.points
+    assert points
+    # The obstacle at (1.5, 0), radius 0.15: its near face, within the sonar model's error.
+    near = [p for p in points if abs(math.dist(p, (1.5, 0.0)) - 0.15) < 0.06]
+    assert near, points

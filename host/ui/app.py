@@ -23,7 +23,8 @@ def world_view(world, robot, emulated: bool) -> dict:
     sonar = robot.sonar
     view = dict(robot=dict(radius_m=robot.body.radius_m, sonar_angles_rad=list(sonar.angles_rad),
                            sonar_mount_m=sonar.mount_radius_m, sonar_cone_deg=sonar.cone_deg,
-                           sonar_max_m=sonar.max_range_m, max_speed_m_s=robot.limits.max_speed_m_s),
+                           sonar_max_m=sonar.max_range_m, max_speed_m_s=robot.limits.max_speed_m_s,
+                           max_yaw_rate_rad_s=robot.limits.max_yaw_rate_rad_s),
                 emulated=emulated, name=None, bounds=dict(x_min_m=-3.0, x_max_m=3.0, y_min_m=-2.0, y_max_m=2.0),
                 start=[0.0, 0.0, 0.0], walls=[], true_obstacles=[], mapped_obstacles=[])
     if world is None:

@@ -2,10 +2,11 @@
 from __future__ import annotations
 
 import asyncio
+import math
 from dataclasses import dataclass, field
 
 from host.planner.trajectory import TrajectoryError
-from host.ui.protocol import Go, LoadStroke, Simple, Stroke
+from host.ui.protocol import Drive, Go, LoadStroke, Simple, Stroke
 from host.ui.runner import RunBusy
 from host.ui.strokes import check_file, check_stroke
 
@@ -73,14 +74,34 @@ class Hub:
             return await self._check(message)
         if isinstance(message, Go):
             return await self._go(message.speed_m_s)
+        if isinstance(message, Drive):
+            return self._drive(message)
         assert isinstance(message, Simple)
         try:
             if kind == "stop":
                 return dict(type="ack", of="stop", stopped=self.host.stop("stop pressed on the page"))
+            if kind in ("hand", "sweep"):
+                self.host.heartbeat()
+                run_id = self.host.hand_drive() if kind == "hand" else self.host.sweep()
+                return dict(type="ack", of=kind, run=run_id)
             self.host.pause(kind == "pause")
             return dict(type="ack", of=kind)
         except RunBusy as exc:
             return dict(type="error", message=str(exc))
+
+    def _drive(self, m: Drive) -> dict | None:
+        limits = self.robot.limits
+        if math.hypot(m.vx_m_s, m.vy_m_s) > limits.max_speed_m_s + 1e-9:
+            return dict(type="error", message=f"drive: speed {math.hypot(m.vx_m_s, m.vy_m_s):.3g} m/s is beyond "
+                                              f"the robot's limit {limits.max_speed_m_s:g} m/s")
+        if abs(m.wz_rad_s) > limits.max_yaw_rate_rad_s + 1e-9:
+            return dict(type="error", message=f"drive: yaw rate {m.wz_rad_s:.3g} rad/s is beyond "
+                                              f"the robot's limit {limits.max_yaw_rate_rad_s:g} rad/s")
+        try:
+            self.host.twist(m.vx_m_s, m.vy_m_s, m.wz_rad_s)
+        except RunBusy as exc:
+            return dict(type="error", message=str(exc))
+        return None
 
     def _checked(self, entry, speed_m_s: float):
         kind, a, b = entry

@@ -41,11 +41,19 @@ class Go(_Message):
     speed_m_s: float = Field(gt=0.0, le=5.0)
 
 
+class Drive(_Message):
+    """Driving by hand: a body-frame twist, repeated while the key or the joystick is held (the deadman)."""
+    type: Literal["drive"]
+    vx_m_s: float = Field(ge=-5.0, le=5.0)
+    vy_m_s: float = Field(ge=-5.0, le=5.0)
+    wz_rad_s: float = Field(ge=-20.0, le=20.0)
+
+
 class Simple(_Message):
-    type: Literal["pause", "resume", "stop", "estop", "heartbeat", "claim", "release"]
+    type: Literal["pause", "resume", "stop", "estop", "heartbeat", "claim", "release", "hand", "sweep"]
 
 
-Message = Annotated[Union[Stroke, LoadStroke, Go, Simple], Field(discriminator="type")]
+Message = Annotated[Union[Stroke, LoadStroke, Go, Drive, Simple], Field(discriminator="type")]
 _ADAPTER = TypeAdapter(Message)
 
 

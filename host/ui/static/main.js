@@ -110,7 +110,7 @@ function showSummary(s) {
   const box = $("summary");
   if (!s) { box.replaceChildren(); return; }
   const dl = document.createElement("dl");
-  const keys = ["error", "stopped_by", "duration_s", "detours", "rejoins", "safe_stops", "collisions", "min_clearance_cm", "final_error_cm"];
+  const keys = ["kind", "error", "stopped_by", "duration_s", "detours", "rejoins", "safe_stops", "collisions", "min_clearance_cm", "final_error_cm"];
   for (const k of keys) if (s[k] !== undefined) { const dt = document.createElement("dt"), dd = document.createElement("dd"); dt.textContent = k; dd.textContent = s[k]; dl.append(dt, dd); }
   if (s.loop && s.loop.period_ms) { const dt = document.createElement("dt"), dd = document.createElement("dd"); dt.textContent = "loop period ms"; dd.textContent = `${s.loop.period_ms.median} median, ${s.loop.period_ms.p99} p99`; dl.append(dt, dd); }
   const a = document.createElement("a"); a.href = "/api/run/log.jsonl"; a.textContent = "download the run's JSONL log";
@@ -126,6 +126,7 @@ function refresh() {
   $("pause").textContent = ui.state === "paused" ? "Resume" : "Pause";
   $("stop").disabled = !(driver && active);
   $("save-json").disabled = $("save-csv").disabled = ui.stroke.length < 2;
+  $("hand").disabled = $("sweep").disabled = !(driver && idle);
 }
 
 // ---- drawing: pointer events, sampled as the paper records a finger (pixel positions while it slides)
@@ -158,9 +159,46 @@ $("estop").addEventListener("click", () => send({ type: "estop" }));
 $("claim").addEventListener("click", () => send({ type: "claim" }));
 $("clear").addEventListener("click", () => { ui.stroke = []; ui.checked = null; $("reason").textContent = ""; $("track-info").textContent = ""; refresh(); });
 $("show-true").addEventListener("change", () => {});
+$("hand").addEventListener("click", () => send({ type: "hand" }));
+$("sweep").addEventListener("click", () => send({ type: "sweep" }));
+
+// ---- driving by hand: arrows and Q/E, or the pad; repeated every 100 ms while held (the server's deadman)
+const ROTATE_RAD_S = 1.0;
+const keys = new Set();
+const pad = { active: false, vx: 0, vy: 0 };
+const DRIVE_KEYS = { ArrowUp: [1, 0, 0], ArrowDown: [-1, 0, 0], ArrowLeft: [0, 1, 0], ArrowRight: [0, -1, 0], KeyQ: [0, 0, 1], KeyE: [0, 0, -1] };
+function twist() {
+  const speed = Math.min(Number($("speed").value) || 0, ui.world ? ui.world.robot.max_speed_m_s : 0);
+  const rate = Math.min(ROTATE_RAD_S, ui.world ? ui.world.robot.max_yaw_rate_rad_s : 0);
+  let vx = pad.vx * speed, vy = pad.vy * speed, wz = 0;
+  for (const k of keys) { const [a, b, c] = DRIVE_KEYS[k]; vx += a * speed; vy += b * speed; wz += c * rate; }
+  const norm = Math.hypot(vx, vy);
+  if (norm > speed && norm > 0) { vx *= speed / norm; vy *= speed / norm; }
+  return { vx, vy, wz };
+}
+let wasDriving = false;
+setInterval(() => {
+  if (ui.role !== "driver" || !ui.frame || ui.frame.kind !== "hand" || ui.state === "idle") return;
+  const driving = keys.size > 0 || pad.active;
+  if (driving || wasDriving) { const t = twist(); send({ type: "drive", vx_m_s: t.vx, vy_m_s: t.vy, wz_rad_s: t.wz }); }
+  wasDriving = driving;
+}, HEARTBEAT_MS);
 document.addEventListener("keydown", (e) => {
-  if (e.code === "Space") { e.preventDefault(); send({ type: "estop" }); }
+  if (e.code === "Space") { e.preventDefault(); send({ type: "estop" }); return; }
+  if (e.code in DRIVE_KEYS && e.target.tagName !== "INPUT") { e.preventDefault(); keys.add(e.code); }
 });
+document.addEventListener("keyup", (e) => keys.delete(e.code));
+window.addEventListener("blur", () => keys.clear());
+const padCanvas = $("pad");
+function padMove(e) {
+  const r = padCanvas.getBoundingClientRect(), R = r.width / 2;
+  let dx = (e.clientX - r.left - R) / R, dy = (e.clientY - r.top - R) / R;
+  const n = Math.hypot(dx, dy); if (n > 1) { dx /= n; dy /= n; }
+  pad.vx = -dy; pad.vy = -dx;  // up the screen is the robot's forward, left its left
+}
+padCanvas.addEventListener("pointerdown", (e) => { padCanvas.setPointerCapture(e.pointerId); pad.active = true; padMove(e); });
+padCanvas.addEventListener("pointermove", (e) => { if (pad.active) padMove(e); });
+for (const end of ["pointerup", "pointercancel"]) padCanvas.addEventListener(end, () => { pad.active = false; pad.vx = pad.vy = 0; });
 
 function download(name, text, type) {
   const a = document.createElement("a");
@@ -197,6 +235,7 @@ function draw() {
   if (f) {
     for (const o of f.obstacles || []) plan.circle(o[0], o[1], o[2], "#c8102e", "rgba(200,16,46,0.12)");
     if (f.detour) plan.polyline(f.detour, "#e07b00", 3);
+    for (const [x, y] of f.scan || []) plan.circle(x, y, 0.012, "#005f8a", "#005f8a");
     plan.polyline(ui.trails.odometry, "#7f8c99", 1.5, [4, 3]);
     plan.polyline(ui.trails.truth, "#2d7d46", 2);
     plan.cones(f.localized || f.odometry, w.robot, f.sonar);
