@@ -179,3 +179,22 @@ def test_the_sweep_merges_its_echoes_into_a_scan_of_the_first_obstacle(served):
     # The obstacle at (1.5, 0), radius 0.15: its near face, within the sonar model's error.
     near = [p for p in points if abs(math.dist(p, (1.5, 0.0)) - 0.15) < 0.06]
     assert near, points
+
+
+def test_after_a_run_its_log_and_plot_download(served):
+    server, host, _hub = served(pace=False)
+    assert httpx.get(server.url + "api/run/log.jsonl").status_code == 404
+    with ws_client.connect(server.url.replace("http", "ws") + "ws") as ws:
+        json.loads(ws.recv(timeout=5))
+        ws.send(json.dumps(LINE))
+        _until(ws, "checked")
+        ws.send(json.dumps({"type": "go", "speed_m_s": 0.5}))
+        while host.state != "idle" or host.summary is None:
+            ws.send('{"type": "heartbeat"}')
+            time.sleep(0.02)
+    assert host.summary["stopped_by"] == "done", host.summary
+    log = httpx.get(server.url + "api/run/log.jsonl")
+    rows = [json.loads(line) for line in log.text.splitlines()]
+    assert log.status_code == 200 and len(rows) == host.summary["samples"] and "true_x_m" in rows[0]
+    plot = httpx.get(server.url + "api/run/plot.png", timeout=30)
+    assert plot.status_code == 200 and plot.content.startswith(b"\x89PNG")

@@ -74,6 +74,18 @@ def create_app(host, robot, world, emulated: bool, token: str | None = None) -> 
             return Response("no finished run yet\n", status_code=404, media_type="text/plain")
         return FileResponse(host.log_path, media_type="application/x-ndjson", filename=f"kiwi-run{host.run_id}.jsonl")
 
+    @app.get("/api/run/plot.png")
+    async def get_plot():
+        outcome = host.outcome
+        if outcome is None or host.state != "idle":
+            return Response("no finished run yet\n", status_code=404, media_type="text/plain")
+        from host.ui.plot_run import plot_outcome
+
+        path = host.log_path.with_suffix(".png")
+        if not path.exists():
+            await asyncio.to_thread(plot_outcome, path, outcome, robot)
+        return FileResponse(path, media_type="image/png", filename=f"kiwi-run{host.run_id}.png")
+
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
     @app.websocket("/ws")

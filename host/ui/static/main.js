@@ -113,8 +113,13 @@ function showSummary(s) {
   const keys = ["kind", "error", "stopped_by", "duration_s", "detours", "rejoins", "safe_stops", "collisions", "min_clearance_cm", "final_error_cm"];
   for (const k of keys) if (s[k] !== undefined) { const dt = document.createElement("dt"), dd = document.createElement("dd"); dt.textContent = k; dd.textContent = s[k]; dl.append(dt, dd); }
   if (s.loop && s.loop.period_ms) { const dt = document.createElement("dt"), dd = document.createElement("dd"); dt.textContent = "loop period ms"; dd.textContent = `${s.loop.period_ms.median} median, ${s.loop.period_ms.p99} p99`; dl.append(dt, dd); }
-  const a = document.createElement("a"); a.href = "/api/run/log.jsonl"; a.textContent = "download the run's JSONL log";
-  box.replaceChildren(dl, a);
+  const links = [];
+  if (s.kind !== "hand") {
+    for (const [href, text] of [["/api/run/log.jsonl", "the run's JSONL log"], ["/api/run/plot.png", "its PNG plot"]]) {
+      const a = document.createElement("a"); a.href = `${href}?run=${ui.run}`; a.textContent = text; a.download = ""; links.push(a, " ");
+    }
+  }
+  box.replaceChildren(dl, ...links);
 }
 
 function refresh() {
