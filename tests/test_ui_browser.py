@@ -115,6 +115,7 @@ def test_the_emergency_stop_puts_the_motors_at_neutral_within_250_ms(browser, ui
     neutral = host.motor_record.neutral_since(clicked)
     assert neutral is not None, "the motors were not left at neutral"
     assert neutral - clicked <= STOP_WITHIN_S, f"neutral {1e3 * (neutral - clicked):.0f} ms after the click"
+    assert host.motor_record.emulated_delay_s(clicked) <= STOP_WITHIN_S  # on the emulator's clock too
     assert host.summary["stopped_by"] == "emergency stop pressed on the page"
     assert host.outcome.record.rows[-1]["t_s"] < 6.0  # it stopped there, it did not finish
     page.close()
@@ -132,6 +133,7 @@ def test_closing_the_page_mid_run_stops_the_motors_within_250_ms(browser, ui):
     neutral = host.motor_record.neutral_since(closed)
     assert neutral is not None and neutral - closed <= STOP_WITHIN_S, \
         f"neutral {None if neutral is None else round(1e3 * (neutral - closed))} ms after the page closed"
+    assert host.motor_record.emulated_delay_s(closed) <= STOP_WITHIN_S
     assert host.summary["stopped_by"] in ("the driving page closed",
                                           "the driving page went silent (no heartbeat for 0.3 s)")
 

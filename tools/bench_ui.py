@@ -35,6 +35,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--speed", type=float, default=0.3)
     parser.add_argument("--quiet-s", type=float, default=6.0, help="seconds of the run before the page opens")
+    parser.add_argument("--stops", type=int, default=5, help="emergency stops to time after (0: none)")
     args = parser.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -84,6 +85,37 @@ def main():
     print(f"loop period with the page streaming: {percentiles(streaming)}")
     print(f"frames received by the page: {(frames1 - frames0) / (t1 - t0):.1f} /s over {t1 - t0:.1f} s "
           f"(its own 1 s counter: min {min(fps_samples)}, max {max(fps_samples)})")
+    if args.stops:
+        stop_latencies(args.stops)
+
+
+def stop_latencies(n: int):
+    """The emergency stop sent over the WebSocket mid-run, n times: from the send to the motors at neutral."""
+    import json
+
+    import websockets.sync.client as ws_client
+
+    server, host, _hub = serve()
+    line = {"type": "stroke", "points_px": [[100 + 4 * i, 200] for i in range(101)], "scale_m_per_px": 0.01}
+    delays = []
+    with ws_client.connect(server.url.replace("http", "ws") + "ws") as ws:
+        ws.recv(timeout=5)
+        ws.send(json.dumps(line))
+        for run in range(1, n + 1):
+            ws.send(json.dumps({"type": "go", "speed_m_s": 0.5}))
+            while not (host.frame and host.frame["run"] == run and host.frame["t_s"] >= 2.0):
+                ws.send('{"type": "heartbeat"}')
+                time.sleep(0.05)
+            sent = time.monotonic()
+            ws.send('{"type": "estop"}')
+            host.wait(10)
+            assert host.summary["stopped_by"] == "emergency stop pressed on the page", host.summary
+            record = host.motor_record
+            delays.append((record.neutral_since(sent) - sent, record.emulated_delay_s(sent)))
+    server.stop()
+    print(f"emergency stop to motors at neutral ({n} runs), wall clock: "
+          + ", ".join(f"{1e3 * d:.1f}" for d, _e in delays) + " ms; on the emulator's clock: "
+          + ", ".join(f"{1e3 * e:.0f}" for _d, e in delays) + " ms")
 
 
 if __name__ == "__main__":

@@ -39,3 +39,15 @@ class MotorRecord:
                 break
             when = wall
         return when if when >= wall_s else wall_s
+
+    def emulated_delay_s(self, wall_s: float) -> float | None:
+        """The same on the emulator's own clock: from the last targets set before wall_s to the
+        neutral ones (a paced run holds that clock to the wall's; the link's delay is in it)."""
+        neutral = self.neutral_since(wall_s)
+        if neutral is None:
+            return None
+        with self._lock:
+            changes = list(self.changes)
+        before = [emu for wall, emu, _t in changes if wall <= wall_s]
+        at = [emu for wall, emu, _t in changes if wall >= neutral]
+        return at[0] - before[-1] if before and at else 0.0
