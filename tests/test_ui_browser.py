@@ -172,3 +172,26 @@ def test_a_second_page_watches_and_cannot_drive(browser, ui):
     assert host.summary["stopped_by"] == "stop pressed on the page"
     driver.close()
     watcher.close()
+
+
+def test_by_hand_the_arrow_keys_drive_and_letting_go_stops(browser, ui):
+    server, host, _hub = ui
+    page = open_page(browser, server.url)
+    page.fill("#speed", "0.2")
+    page.click("#hand")
+    page.wait_for_function("window.kiwi.frame !== null && window.kiwi.frame.kind === 'hand'")
+    page.wait_for_function("window.kiwi.seen.sonarShown > 0")  # the ranges at rest, live
+    page.locator("body").click(position={"x": 5, "y": 700})  # focus off the speed field
+    page.keyboard.down("ArrowUp")
+    time.sleep(1.5)
+    page.keyboard.up("ArrowUp")
+    moved = host.frame["truth"]
+    time.sleep(1.0)
+    rest = host.frame["truth"]
+    time.sleep(0.5)
+    assert moved[0] > 0.15 and abs(moved[1]) < 0.05  # forwards, along the robot's heading
+    assert abs(host.frame["truth"][0] - rest[0]) < 0.005  # let go: it stands
+    page.click("#stop")
+    wait_idle(host, 10)
+    assert host.summary["kind"] == "hand" and host.summary["collisions"] == 0
+    page.close()

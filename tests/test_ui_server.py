@@ -131,6 +131,12 @@ def test_the_command_refuses_an_open_address_without_a_token(capsys):
     assert "at least 16 characters" in capsys.readouterr().err
     assert main(["ui", "--port", "emu://no_such_world"]) == 2
     assert capsys.readouterr().err.startswith("kiwi ui: --port emu://no_such_world:")
+    import socket
+
+    with socket.create_server(("127.0.0.1", 0)) as taken:
+        port = taken.getsockname()[1]
+        assert main(["ui", "--http-port", str(port)]) == 2
+    assert capsys.readouterr().err.startswith(f"kiwi ui: cannot listen on 127.0.0.1:{port}")
 
 
 def test_driving_by_hand_obeys_the_limits_and_the_deadman(served):

@@ -81,5 +81,9 @@ def run(args) -> int:
     shown = f"[{args.host}]" if ":" in args.host else args.host
     url = f"http://{shown}:{args.http_port}/" + (f"?token={token}" if token else "")
     print(f"kiwi ui: open {url}  (robot: {args.port}; Ctrl-C ends)", flush=True)
-    serve(app, args.host, args.http_port)
+    try:
+        serve(app, args.host, args.http_port)
+    finally:  # the server is gone: whatever runs stops with the motors stopped, not with the process
+        app.state.host.stop("kiwi ui ended")
+        app.state.host.wait(5)
     return 0
