@@ -70,7 +70,7 @@ def test_every_asset_is_served_locally(served):
     server, _host, _hub = served()
     page = httpx.get(server.url).text
     assert "http://" not in page and "https://" not in page
-    for asset in ("static/main.js", "static/plan.js", "static/style.css"):
+    for asset in ("static/main.js", "static/plan.js", "static/hand.js", "static/style.css"):
         response = httpx.get(server.url + asset)
         assert response.status_code == 200
         assert "https://" not in response.text and "http://" not in response.text

@@ -11,6 +11,7 @@ from host.cloud.robot.loop_clock import LoopClock
 from host.ui.frames import FrameBuilder, event_dict
 from host.ui.motor_record import MotorRecord
 from host.ui.pausable import PausablePlanner
+from host.ui.summary import run_summary
 
 HEARTBEAT_TIMEOUT_S = 0.3  # the page beats every 0.1 s: three beats missed and the run stops
 FRAME_PERIOD_S = 0.025  # frames are built at most this often: every second 15 ms cycle, 33 a second (the view needs >= 20)
@@ -217,19 +218,3 @@ class RunHost:
             if self.scan is not None:
                 summary["scan_points"] = len(self.scan.points)
             self._ended(summary)
-
-
-def run_summary(outcome, stop_reason, loop_clock, robot) -> dict:
-    record, emulator = outcome.record, outcome.emulator
-    events = outcome.planner.events if outcome.planner is not None else []
-    kinds = [e.kind for e in events]
-    summary = dict(duration_s=round(record.duration_s, 2), stopped_by=stop_reason or record.stopped_by,
-                   detours=sum(k in ("detour", "chain") for k in kinds), rejoins=kinds.count("rejoined"),
-                   safe_stops=kinds.count("stop"), samples=len(record.rows), link=outcome.link_summary,
-                   loop=loop_clock.figures(record, robot.link.telemetry_period_s) if loop_clock else None)
-    if emulator is not None:
-        x, y, _ = emulator.plant.pose
-        end = record.path[-1]
-        summary.update(collisions=emulator.collisions, min_clearance_cm=round(100 * emulator.min_clearance_m, 1),
-                       final_error_cm=round(100 * math.dist((x, y), end), 1))
-    return summary
