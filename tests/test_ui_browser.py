@@ -195,3 +195,17 @@ def test_by_hand_the_arrow_keys_drive_and_letting_go_stops(browser, ui):
     wait_idle(host, 10)
     assert host.summary["kind"] == "hand" and host.summary["collisions"] == 0
     page.close()
+
+
+def test_with_a_token_the_printed_url_opens_the_page_and_its_socket(browser):
+    token = "a-token-of-twenty-chars"
+    server, host, _hub = serve(token=token)
+    try:
+        page = browser.new_page()
+        assert page.goto(server.url).status == 401
+        page.goto(server.url + f"?token={token}")  # as `kiwi ui --token` prints it
+        page.wait_for_function("window.kiwi && window.kiwi.role === 'driver'")  # the socket got in by the cookie
+        assert page.evaluate("document.cookie") == ""  # HTTP-only: no script reads the token
+        page.close()
+    finally:
+        server.stop()
