@@ -37,7 +37,8 @@ def build(args):
     from host.control.config import load_controller_config
     from host.robot import load_robot
     from host.ui.app import create_app
-    from host.ui.auth import MIN_TOKEN_CHARS, is_loopback
+    from host.cloud.service.config import is_loopback
+    from host.ui.auth import MIN_TOKEN_CHARS
     from host.ui.runner import RunHost
 
     finite("--http-port", args.http_port, 0, 65535)

@@ -4,8 +4,6 @@ from __future__ import annotations
 import hmac
 import urllib.parse
 
-from host.cloud.service.config import is_loopback  # noqa: F401  (re-exported for `kiwi ui`)
-
 COOKIE = "kiwi_ui_token"
 MIN_TOKEN_CHARS = 16
 
