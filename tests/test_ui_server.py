@@ -158,6 +158,8 @@ def test_driving_by_hand_obeys_the_limits_and_the_deadman(served):
             time.sleep(0.05)
         released = host.frame["truth"]
         assert released[0] > 0.1  # it drove forwards
+        commanded, measured = host.frame["wheel_speeds_m_s"], host.frame["measured_wheel_speeds_m_s"]
+        assert max(abs(a - b) for a, b in zip(commanded, measured)) < 0.05  # the encoders agree
         for _ in range(30):  # the key let go: heartbeats only
             ws.send('{"type": "heartbeat"}')
             time.sleep(0.05)

@@ -31,6 +31,7 @@ class FrameBuilder:
         self.seq = 0
         self._detour_of = None
         self._detour = None
+        self._travel_at = None  # (t, wheel travel) of the last frame: measured speeds between frames
 
     def attach(self, session) -> None:
         self.session = session
@@ -54,7 +55,14 @@ class FrameBuilder:
                 (_r(path[-1][0], 3), _r(path[-1][1], 3))]
         return self._detour
 
-    def frame(self, row, command, state: str, n_events: int) -> dict:
+    def _measured(self, t: float, travel) -> list | None:
+        """Each wheel's speed from its encoder between two frames (m/s), None for the first."""
+        last, self._travel_at = self._travel_at, (t, tuple(travel))
+        if last is None or t <= last[0]:
+            return None
+        return [_r((b - a) / (t - last[0]), 3) for a, b in zip(last[1], travel)]
+
+    def frame(self, row, command, state: str, n_events: int, travel=None) -> dict:
         self.seq += 1
         session = self.session
         planner = session.planner if session is not None else None
@@ -72,6 +80,7 @@ class FrameBuilder:
                      truth=[_r(v) for v in truth] if truth else None,
                      reference=[_r(row["ref_x_m"]), _r(row["ref_y_m"])],
                      targets=list(command.targets), wheel_speeds_m_s=[_r(float(v), 3) for v in speeds],
+                     measured_wheel_speeds_m_s=None if travel is None else self._measured(t, travel),
                      saturated=bool(row.get("saturated")),
                      sonar=[dict(range_m=_r(r, 3), age_s=None if rt is None else _r(t - rt, 2))
                             for r, rt in zip(self.ranges, self.range_t)],

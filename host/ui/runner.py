@@ -156,7 +156,7 @@ class RunHost:
         last_frame = [-math.inf]
         scan = self.scan
 
-        def on_row(row, command):
+        def on_row(row, command, travel=None):
             builder.observe(row)
             if scan is not None:
                 scan.add(row)
@@ -165,7 +165,7 @@ class RunHost:
                 self.stop(f"the driving page went silent (no heartbeat for {HEARTBEAT_TIMEOUT_S:g} s)")
             if now - last_frame[0] >= FRAME_PERIOD_S:
                 last_frame[0] = now
-                frame = builder.frame(row, command, self.state, len(self.events))
+                frame = builder.frame(row, command, self.state, len(self.events), travel)
                 frame["kind"] = self.kind
                 if scan is not None:
                     frame["scan"] = scan.points
@@ -176,7 +176,7 @@ class RunHost:
         on_row, clock = self._row_watcher(builder), self.loop_clock
 
         def on_sample(row, command, m):
-            on_row(row, command)
+            on_row(row, command, m.travel_m)
             clock(row, command, m)
         return on_sample
 

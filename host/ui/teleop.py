@@ -61,7 +61,7 @@ class HandDrive:
                                clearance_m=self.emulator.world.clearance(tx, ty) - self.robot.body.radius_m)
                 self.rows += 1
                 command = SimpleNamespace(targets=targets)
-                self.on_row(row, command)
+                self.on_row(row, command, tuple(c * self.robot.meters_per_count for c in sample.counts))
                 self.pace(row, command, SimpleNamespace(t_s=t))
         finally:
             try:

@@ -78,7 +78,8 @@ function showLive(f) {
   ui.seen.sonarShown = Math.max(ui.seen.sonarShown, f.sonar.filter((s) => s.range_m !== null).length);
   $("wheels").tBodies[0].replaceChildren(...f.targets.map((t, i) => {
     const tr = document.createElement("tr");
-    tr.append(cell(`${i + 1}`), cell(`${t}`), cell(f.wheel_speeds_m_s[i].toFixed(3)));
+    const measured = f.measured_wheel_speeds_m_s ? f.measured_wheel_speeds_m_s[i] : null;
+    tr.append(cell(`${i + 1}`), cell(`${t}`), cell(f.wheel_speeds_m_s[i].toFixed(3)), cell(measured === null ? "–" : measured.toFixed(3)));
     return tr;
   }));
   const l = f.link;
