@@ -41,7 +41,7 @@ export class Plan {
       const py = this.toPx(0, y)[1];
       c.strokeStyle = Number.isInteger(y) ? "#c9d0d8" : "#eceff2";
       c.beginPath(); c.moveTo(this.toPx(b.x_min_m, 0)[0], py); c.lineTo(this.toPx(b.x_max_m, 0)[0], py); c.stroke();
-      if (Number.isInteger(y)) c.fillText(`${y} m`, this.toPx(b.x_min_m, 0)[0] + 2, py - 2);
+      if (Number.isInteger(y) && y > b.y_min_m) c.fillText(`${y} m`, this.toPx(b.x_min_m, 0)[0] + 2, py - 2);  // the bottom corner is the x axis's
     }
   }
 
