@@ -3,10 +3,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 
 from host.kinematics import Kinematics
 
 DETOUR_POINTS = 120  # a detour's path is sent thinned to about this many points
+# A wheel's measured speed is its travel over this long: one encoder count (3.3 mm) in a 15 ms cycle
+# is 0.22 m/s, over 0.2 s it is 0.017 m/s.
+SPEED_WINDOW_S = 0.2
 
 
 def _r(x, digits: int = 4):
@@ -31,7 +35,7 @@ class FrameBuilder:
         self.seq = 0
         self._detour_of = None
         self._detour = None
-        self._travel_at = None  # (t, wheel travel) of the last frame: measured speeds between frames
+        self._travels = deque()  # (t, wheel travel) of the frames of the last SPEED_WINDOW_S
 
     def attach(self, session) -> None:
         self.session = session
@@ -56,11 +60,15 @@ class FrameBuilder:
         return self._detour
 
     def _measured(self, t: float, travel) -> list | None:
-        """Each wheel's speed from its encoder between two frames (m/s), None for the first."""
-        last, self._travel_at = self._travel_at, (t, tuple(travel))
-        if last is None or t <= last[0]:
+        """Each wheel's speed from its encoder over the last SPEED_WINDOW_S (m/s), None at first."""
+        history = self._travels
+        history.append((t, tuple(travel)))
+        while len(history) > 2 and t - history[1][0] >= SPEED_WINDOW_S:
+            history.popleft()
+        t0, first = history[0]
+        if t - t0 < SPEED_WINDOW_S / 2:
             return None
-        return [_r((b - a) / (t - last[0]), 3) for a, b in zip(last[1], travel)]
+        return [_r((b - a) / (t - t0), 3) for a, b in zip(first, travel)]
 
     def frame(self, row, command, state: str, n_events: int, travel=None) -> dict:
         self.seq += 1
