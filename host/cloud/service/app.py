@@ -9,6 +9,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from fastapi.routing import APIWebSocketRoute
 from fastapi.security import HTTPBearer
+from fastapi_offline import FastAPIOffline
 
 from host.cloud.service.config import ServiceConfig
 from host.cloud.service.middleware import BearerAuth, BodyLimit, InjectedLatency, RequestTimeout
@@ -54,7 +55,9 @@ def create_app(config: ServiceConfig) -> FastAPI:
                 module.on_shutdown(state)
         await state.precomputer.stop()
 
-    app = FastAPI(title="kiwi cloud", version=API_VERSION, lifespan=lifespan,
+    # /docs and /redoc from assets the service serves itself (fastapi-offline): FastAPI's own pages
+    # load Swagger UI from a CDN, blank on a robot's network without the internet.
+    app = FastAPIOffline(title="kiwi cloud", version=API_VERSION, lifespan=lifespan,
                   description="Workspace maps, periodically precomputed roadmaps for the robots (docs/cloud.md).")
     app.state.kiwi = state
     # Only documents the scheme in the OpenAPI schema; BearerAuth below enforces it on every request.
