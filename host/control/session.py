@@ -207,7 +207,8 @@ class ControlSession:
             if self.stop_event is not None and self.stop_event.is_set():
                 record.stopped_by = STOPPED_BY_REQUEST
                 break
-            if t >= limit:
+            # Time held on request (a paused run, host/ui/pausable.py) does not use up the limit.
+            if t - (getattr(planner, "held_s", 0.0) if planner is not None else 0.0) >= limit:
                 record.stopped_by = f"run stopped after {limit:.0f} s, the time limit of this trajectory"
                 break
         record.duration_s = last - t0

@@ -17,15 +17,23 @@ class PausablePlanner(AvoidancePlanner):
         self.paused = False  # wanted, from the page
         self._held_at: float | None = None  # the loop's time at which the pause took hold
         self._offset_s = 0.0  # the time spent paused so far
+        self._last_t = 0.0  # the latest loop time seen
         self._inside = False  # within update(): the planner's own calls of reference() are on its time already
 
     def _local(self, t: float) -> float:
+        self._last_t = max(self._last_t, t)
         if self.paused and self._held_at is None:
             self._held_at = t
         elif not self.paused and self._held_at is not None:
             self._offset_s += t - self._held_at
             self._held_at = None
         return (t if self._held_at is None else self._held_at) - self._offset_s
+
+    @property
+    def held_s(self) -> float:
+        """The time spent paused so far, the pause under way included (the session's time limit
+        leaves it out)."""
+        return self._offset_s + (self._last_t - self._held_at if self._held_at is not None else 0.0)
 
     @property
     def holding(self) -> bool:
