@@ -89,7 +89,7 @@ def _plot_worst(worst, directory: pathlib.Path, args):
     import sim_device
     from host.control.config import load_controller_config
     from host.eval.way_past import detour_reach_m
-    from host.plot import plot_paths
+    from host.plot import plot_run
     from host.robot import load_robot
 
     sim_device.register()
@@ -102,10 +102,8 @@ def _plot_worst(worst, directory: pathlib.Path, args):
             again = trial(trial_set, r["seed"], pathlib.Path(tmp), robot, cfg, args.speed,
                           args.reach if args.reach is not None else detour_reach_m(cfg), keep_record=True)
             out = directory / f"{r['set'].replace('/', '-')}-seed{r['seed']}.png"
-            plot_paths(out, {"drawn track": [tuple(p) for p in again["track"]],
-                             "ground truth": [tuple(p) for p in again["true_xy"]]},
-                       f"{r['set']} seed {r['seed']} ({r['kind']}): {verdict(again)[1][:70]}",
-                       world=again["world"].world(), robot_radius_m=robot.body.radius_m)
+            plot_run(out, again["record"], again["planner"], again["world"].world(), robot.body.radius_m,
+                     f"{r['set']} seed {r['seed']} ({r['kind']}): {verdict(again)[1][:70]}")
             print(f"  plot {out}")
 
 
