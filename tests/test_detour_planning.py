@@ -244,3 +244,29 @@ def test_a_detour_that_cannot_rejoin_before_the_end_is_a_safe_stop_there(x_m, en
         assert kinds[-1] == "stop" and "within the keep-out" in p.stopped and "rejoined" not in kinds
     else:
         assert "rejoined" in kinds and p.stopped is None
+
+
+def test_an_obstacle_at_the_spans_end_keeps_the_shape_within_twice_its_offset():
+    """A wall's echo beyond the end of the track lies abeam the span's very end, where the bump is
+    nil: scaled by that height the shape ran out 116 km (room/nominal seed 26 drove into the wall)."""
+    for s_obs in (4.0, 4.5, 3.0):
+        n = np.array([p[1] for p in detour_lateral(3.0, 4.0, s_obs, 0.3, 2.9, 0.0, widening=False)])
+        assert np.all(np.isfinite(n)) and np.max(np.abs(n)) <= 2 * 0.3 + 1e-9
+
+
+def test_a_planned_point_beyond_the_planners_reach_is_a_safe_stop(monkeypatch):
+    """Whatever the shape's arithmetic, a detour reaching beyond max_offset_m and its allowance is
+    not followed: a safe stop with its reason, the reference held where the robot is."""
+    import host.planner.avoidance as avoidance
+
+    def runaway(s_start, s_end, *args, **kwargs):
+        return [(s_start, 0.0), ((s_start + s_end) / 2, 1.0e5), (s_end, 0.0)]
+
+    monkeypatch.setattr(avoidance, "detour_lateral", runaway)
+    p = planner()
+    p.obstacles.append(seen(1.6, 0.1, 0.15, 0.2))
+    for k in range(6):
+        p.update(0.8 + 0.03 * k, (0.7, 0.0, 0.0), k, None, True)
+    assert p.mode == "stopped" and "beyond the planner's reach" in p.stopped
+    ref = p.reference(2.0)
+    assert math.hypot(ref.x_m - 0.7, ref.y_m) < 1e-6

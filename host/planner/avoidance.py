@@ -62,6 +62,9 @@ SIDESTEP_SPEED_M_S = 0.2  # slower than this, an obstacle close ahead is stepped
 # The side rule (sensor pairs) counts free space only as far as a detour of this offset reaches:
 # beyond it either side would do, and walls 1.5 m aside must not pick the side.
 SIDE_RULE_OFFSET_M = 0.8
+# A planned point never lies further beside the track than avoidance.max_offset_m and this (the
+# keep-out circle may lift the shape a little past its offset abeam): beyond, a safe stop.
+BEYOND_OFFSET_M = 0.4
 SIDE_LOOK_SIN = math.sin(math.radians(30))  # a sensor looks to a side when its ray leans this much towards it
 
 
@@ -629,6 +632,14 @@ class AvoidancePlanner:
             f"{where} within the keep-out of the obstacle at ({obstacle.x_m:.2f}, "
             f"{obstacle.y_m:.2f}): its detour ends {beside:.2f} m beside it")
         grid, lateral = np.array(offsets).T
+        farthest = float(np.max(np.abs(lateral)))
+        if not farthest <= self.max_offset + BEYOND_OFFSET_M:  # not finite either
+            # A shape that runs out of the planner's reach is a fault of the plan, not a way past:
+            # followed, it led the robot into the room's wall.
+            self._stop(t, pose, f"detour round the obstacle at ({obstacle.x_m:.2f}, {obstacle.y_m:.2f}) "
+                                f"planned {farthest:.2f} m beside the track, beyond the planner's reach "
+                                f"of {self.max_offset + BEYOND_OFFSET_M:.2f} m")
+            return
         points = track.points_at(grid, side * lateral)
         kept = unfolded(points)
         if len(kept) < len(points):

@@ -21,6 +21,7 @@ CHASE_RUN = 2.0
 LIFT_OK_M = 0.02  # the circle may lift the path past the obstacle this much before the rejoin moves on
 STRAIGHT_EXTENDS_M = (0.1, 0.2, 0.3)  # how far the rejoin moves on, in turn, while the circle holds the path up
 CURVED_EXTENDS_M = (0.1, 0.3, 1.05)
+ABEAM_FLOOR = 0.5  # the bump is scaled by its height abeam the obstacle, never below this part of its peak
 _SHAPES = 1024  # detour shapes (and grids) kept, by their number of points
 
 
@@ -162,8 +163,11 @@ def _offsets(s_start: float, s_end: float, s_obs: float, need_m: float, step_m: 
     n_pts = max(8, int((s_end - s_start) / step_m) + 1)
     s_grid = _grid(s_start, s_end, n_pts)
     shape = _bump(n_pts)
-    abeam = float(np.interp(s_obs, s_grid, shape))
-    return s_grid, shape * (need_m / max(abeam, 1e-6))
+    # An obstacle at or beyond the span's ends (a wall's echo past the end of the track) would be
+    # abeam where the bump is nil: scaled by that, the shape ran out kilometres (room/nominal
+    # seed 26). Its offset is reached no lower than half the bump's peak.
+    abeam = max(float(np.interp(s_obs, s_grid, shape)), ABEAM_FLOOR * float(shape.max()), 1e-6)
+    return s_grid, shape * (need_m / abeam)
 
 
 def _grid(start: float, stop: float, n_pts: int) -> np.ndarray:
