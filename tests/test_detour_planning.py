@@ -270,3 +270,20 @@ def test_a_planned_point_beyond_the_planners_reach_is_a_safe_stop(monkeypatch):
     assert p.mode == "stopped" and "beyond the planner's reach" in p.stopped
     ref = p.reference(2.0)
     assert math.hypot(ref.x_m - 0.7, ref.y_m) < 1e-6
+
+
+def test_a_wall_met_obliquely_is_told_by_its_nearest_point_across_the_cone():
+    """A sonar answers with the nearest surface in its cone: looking 45 degrees off a wall's
+    normal from 1.5 m, the echo comes from the cone's edge, and placed on the axis it lies 0.12 m
+    short of the wall, beyond the map's tolerance; the cone's nearest wall tells it is the wall's."""
+    from host.planner.obstacles import CONE_HALF_TAN, echo_point
+    from host.planner.room import WALL_ECHO_M, Walls
+
+    walls = Walls([(-5.0, 1.5, 5.0, 1.5)])
+    half = math.atan(CONE_HALF_TAN)
+    angle = math.radians(45)  # 45 degrees off the wall's normal
+    nearest = 1.5 / math.sin(angle + half)  # along the cone's edge nearer the normal
+    point, origin = echo_point((0.0, 0.0, angle), 0.0, 0.0, nearest)
+    assert not walls.near(point) and 1.5 - point[1] > WALL_ECHO_M
+    assert walls.echoed(origin, angle, nearest, half)
+    assert not walls.echoed(origin, angle, nearest - 0.5, half)  # something in front of the wall

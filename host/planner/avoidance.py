@@ -268,7 +268,7 @@ class AvoidancePlanner:
         bearing = wrap_angle(pose[2] + self.sensors[sonar_sensor] - motion)
         point, origin = echo_point(pose, self.sensors[sonar_sensor], self.mount, distance)
         self.hits.append(point)
-        if abs(bearing) > SIDE_HALF_ANGLE_RAD or (self.walls is not None and self.walls.near(point)):
+        if abs(bearing) > SIDE_HALF_ANGLE_RAD or self._wall_echo(pose, sonar_sensor, distance, point, origin):
             return False  # behind, or a known wall's: the detour's room keeps clear of the walls
         # Every echo ahead or diagonally ahead joins an obstacle, at any range: an obstacle beside
         # the line is seen from afar by the forward cone, then lost in the blind sector between
@@ -327,6 +327,13 @@ class AvoidancePlanner:
             return False
         self._plan_for_known(t, pose)
         return True
+
+    def _wall_echo(self, pose, sensor: int, distance: float, point, origin) -> bool:
+        """Whether a reading is a known wall's: near the wall, or the nearest wall across the cone."""
+        if self.walls is None:
+            return False
+        return self.walls.near(point) or self.walls.echoed(origin, pose[2] + self.sensors[sensor], distance,
+                                                           math.atan(CONE_HALF_TAN))
 
     def _other_on_detour(self, t: float, pose, obstacle: Obstacle, motion: float) -> bool:
         """Another obstacle echoing on the detour itself (two close together): passed on the
@@ -487,9 +494,9 @@ class AvoidancePlanner:
                 angle = pose[2] + self.sensors[sensor]
                 if side * (math.cos(angle) * nx[2] + math.sin(angle) * ny[2]) < SIDE_LOOK_SIN:
                     continue
-                point, _ = echo_point(pose, self.sensors[sensor], self.mount, reading)
-                if obstacle.near(point, JOIN_M):
-                    continue
+                point, origin = echo_point(pose, self.sensors[sensor], self.mount, reading)
+                if obstacle.near(point, JOIN_M) or self._wall_echo(pose, sensor, reading, point, origin):
+                    continue  # the obstacle's own, or a known wall's (the walls bound the room above)
                 # Placed in the track's frame abeam the obstacle (along its normal and its tangent).
                 wx, wy = point[0] - px[2], point[1] - py[2]
                 n_p, along = wx * nx[2] + wy * ny[2], wx * ny[2] - wy * nx[2]

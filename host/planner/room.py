@@ -1,9 +1,12 @@
 """The room a detour has beside the track: the walls of a known map, along the track's normal, and echoes near them."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 WALL_ECHO_M = 0.10  # an echo this near a known wall is the wall's (the map's and the pose's errors)
+CONE_RAYS = 9  # rays across a sensor's cone where its nearest wall is looked for
 
 
 class Walls:
@@ -38,3 +41,17 @@ class Walls:
         f = np.clip((w * self._e).sum(axis=1) / self._e2, 0.0, 1.0)
         d = np.hypot(w[:, 0] - f * self._e[:, 0], w[:, 1] - f * self._e[:, 1])
         return bool(d.min() <= within_m)
+
+    def echoed(self, origin, angle_rad: float, distance_m: float, half_cone_rad: float,
+               within_m: float = WALL_ECHO_M) -> bool:
+        """Whether a reading from a sensor at `origin` looking along `angle_rad` is a known wall's:
+        the nearest wall across its cone lies at that distance. A sonar answers with the nearest
+        surface anywhere in its cone: a wall met obliquely echoes from the cone's edge, and placed
+        on the axis the echo lies short of the wall, by up to 0.3 m at 3 m (room/nominal seeds
+        31, 34 and 35 took such echoes for an obstacle 1.5 m beside the track and stopped)."""
+        if self.empty:
+            return False
+        rays = np.linspace(angle_rad - half_cone_rad, angle_rad + half_cone_rad, CONE_RAYS)
+        n = len(rays)
+        nearest = float(np.min(self.along(np.full(n, origin[0]), np.full(n, origin[1]), np.cos(rays), np.sin(rays))))
+        return math.isfinite(nearest) and abs(distance_m - nearest) <= within_m
