@@ -287,3 +287,28 @@ def test_a_wall_met_obliquely_is_told_by_its_nearest_point_across_the_cone():
     assert not walls.near(point) and 1.5 - point[1] > WALL_ECHO_M
     assert walls.echoed(origin, angle, nearest, half)
     assert not walls.echoed(origin, angle, nearest - 0.5, half)  # something in front of the wall
+
+
+@pytest.mark.parametrize("short_m, passes", [(0.03, True), (0.08, False)])
+def test_a_room_short_of_the_whole_margin_by_less_than_half_of_it_is_passed_as_wide_as_it_allows(short_m, passes):
+    """A wall beside the obstacle leaves short_m less than the whole margin: within half of it (the
+    issue's 5 cm kept at the obstacle and at the wall) the detour passes at the room's width; beyond
+    that, a safe stop with its reason."""
+    probe = planner()
+    o = seen(1.6, 0.1, 0.15, 0.2)
+    need = probe._need(o, -1)  # passed on the right, away from its offset
+    clear = probe.r_robot + probe.margin / 2
+    wall_y = -(need - short_m + clear)
+    left_y = probe._need(o, 1) - short_m + clear  # as short on the left: the side stays the right
+    p = AvoidancePlanner(ROBOT, CFG, TRACK, 0.5, ROBOT.limits.max_accel_m_s2,
+                         walls=[(-1.0, wall_y, 5.0, wall_y), (-1.0, left_y, 5.0, left_y)])
+    p.obstacles.append(seen(1.6, 0.1, 0.15, 0.2))
+    for k in range(6):
+        p.update(0.8 + 0.03 * k, (0.7, 0.0, 0.0), k, None, True)
+    if passes:
+        detour = next(e for e in p.events if e.kind == "detour")
+        assert p.mode == "detour" and detour.detail["side"] == "right"
+        assert detour.detail["lateral_offset_m"] == pytest.approx(need - short_m, abs=1e-3)
+        assert min(y for _, y in p.planned_path) > wall_y + clear - 1e-6
+    else:
+        assert p.mode == "stopped" and "room's walls" in p.stopped
