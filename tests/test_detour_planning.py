@@ -244,3 +244,71 @@ def test_a_detour_that_cannot_rejoin_before_the_end_is_a_safe_stop_there(x_m, en
         assert kinds[-1] == "stop" and "within the keep-out" in p.stopped and "rejoined" not in kinds
     else:
         assert "rejoined" in kinds and p.stopped is None
+
+
+def test_an_obstacle_at_the_spans_end_keeps_the_shape_within_twice_its_offset():
+    """A wall's echo beyond the end of the track lies abeam the span's very end, where the bump is
+    nil: scaled by that height the shape ran out 116 km (room/nominal seed 26 drove into the wall)."""
+    for s_obs in (4.0, 4.5, 3.0):
+        n = np.array([p[1] for p in detour_lateral(3.0, 4.0, s_obs, 0.3, 2.9, 0.0, widening=False)])
+        assert np.all(np.isfinite(n)) and np.max(np.abs(n)) <= 2 * 0.3 + 1e-9
+
+
+def test_a_planned_point_beyond_the_planners_reach_is_a_safe_stop(monkeypatch):
+    """Whatever the shape's arithmetic, a detour reaching beyond max_offset_m and its allowance is
+    not followed: a safe stop with its reason, the reference held where the robot is."""
+    import host.planner.avoidance as avoidance
+
+    def runaway(s_start, s_end, *args, **kwargs):
+        return [(s_start, 0.0), ((s_start + s_end) / 2, 1.0e5), (s_end, 0.0)]
+
+    monkeypatch.setattr(avoidance, "detour_lateral", runaway)
+    p = planner()
+    p.obstacles.append(seen(1.6, 0.1, 0.15, 0.2))
+    for k in range(6):
+        p.update(0.8 + 0.03 * k, (0.7, 0.0, 0.0), k, None, True)
+    assert p.mode == "stopped" and "beyond the planner's reach" in p.stopped
+    ref = p.reference(2.0)
+    assert math.hypot(ref.x_m - 0.7, ref.y_m) < 1e-6
+
+
+def test_a_wall_met_obliquely_is_told_by_its_nearest_point_across_the_cone():
+    """A sonar answers with the nearest surface in its cone: looking 45 degrees off a wall's
+    normal from 1.5 m, the echo comes from the cone's edge, and placed on the axis it lies 0.12 m
+    short of the wall, beyond the map's tolerance; the cone's nearest wall tells it is the wall's."""
+    from host.planner.obstacles import CONE_HALF_TAN, echo_point
+    from host.planner.room import WALL_ECHO_M, Walls
+
+    walls = Walls([(-5.0, 1.5, 5.0, 1.5)])
+    half = math.atan(CONE_HALF_TAN)
+    angle = math.radians(45)  # 45 degrees off the wall's normal
+    nearest = 1.5 / math.sin(angle + half)  # along the cone's edge nearer the normal
+    point, origin = echo_point((0.0, 0.0, angle), 0.0, 0.0, nearest)
+    assert not walls.near(point) and 1.5 - point[1] > WALL_ECHO_M
+    assert walls.echoed(origin, angle, nearest, half)
+    assert not walls.echoed(origin, angle, nearest - 0.5, half)  # something in front of the wall
+
+
+@pytest.mark.parametrize("short_m, passes", [(0.03, True), (0.08, False)])
+def test_a_room_short_of_the_whole_margin_by_less_than_half_of_it_is_passed_as_wide_as_it_allows(short_m, passes):
+    """A wall beside the obstacle leaves short_m less than the whole margin: within half of it (the
+    issue's 5 cm kept at the obstacle and at the wall) the detour passes at the room's width; beyond
+    that, a safe stop with its reason."""
+    probe = planner()
+    o = seen(1.6, 0.1, 0.15, 0.2)
+    need = probe._need(o, -1)  # passed on the right, away from its offset
+    clear = probe.r_robot + probe.margin / 2
+    wall_y = -(need - short_m + clear)
+    left_y = probe._need(o, 1) - short_m + clear  # as short on the left: the side stays the right
+    p = AvoidancePlanner(ROBOT, CFG, TRACK, 0.5, ROBOT.limits.max_accel_m_s2,
+                         walls=[(-1.0, wall_y, 5.0, wall_y), (-1.0, left_y, 5.0, left_y)])
+    p.obstacles.append(seen(1.6, 0.1, 0.15, 0.2))
+    for k in range(6):
+        p.update(0.8 + 0.03 * k, (0.7, 0.0, 0.0), k, None, True)
+    if passes:
+        detour = next(e for e in p.events if e.kind == "detour")
+        assert p.mode == "detour" and detour.detail["side"] == "right"
+        assert detour.detail["lateral_offset_m"] == pytest.approx(need - short_m, abs=1e-3)
+        assert min(y for _, y in p.planned_path) > wall_y + clear - 1e-6
+    else:
+        assert p.mode == "stopped" and "room's walls" in p.stopped
