@@ -125,6 +125,7 @@ demo: firmware venv
 	$(VPY) -m host.cli demo --disturbed --out out/demo-disturbed
 	$(VPY) -m host.cli demo --disturbed --room --out out/demo-room
 	$(VPY) -m host.cli demo --disturbance combined+40% --room --out out/demo-room-strong
+	@echo "to draw a track and watch the robot live: $(VENV)/bin/kiwi ui   (the web page, docs/ui.md)"
 
 bench: venv
 	$(VPY) tools/bench.py
