@@ -131,14 +131,16 @@ def test_the_stream_never_blocks_the_loop_when_the_service_is_away():
 
 def test_cloud_side_adaptation_on_gain_0_6_moves_toward_the_true_gain(service, tmp_path):
     # A circle of radius 0.4 m: every wheel's speed sweeps a range, which tells a from b. Paced to
-    # the wall clock, so the cloud's answers arrive in the robot's time as on a robot (~8 s).
+    # the wall clock, so the cloud's answers arrive in the robot's time as on a robot (~8 s). Without
+    # avoidance (empty floor): this measures adaptation, and the avoidance's weave would add to the
+    # cross-track figure (2.63 cm once against 2.5).
     circle = tmp_path / "circle.csv"
     circle.write_text("x_m,y_m\n" + "".join(f"{0.4 * math.sin(math.radians(i)):.4f},"
                                             f"{0.4 * (1 - math.cos(math.radians(i))):.4f}\n" for i in range(0, 361, 3)))
     result = subprocess.run([sys.executable, "-m", "host.cli", "run", "--port", "emu://empty?gain=0.6&seed=1",
                              "--trajectory", str(circle), "--speed", "0.4", "--route", "trajectory", "--cloud",
-                             service.url, "--adapt", "cloud", "--json"], cwd=ROOT, capture_output=True, text=True,
-                            timeout=120)
+                             service.url, "--adapt", "cloud", "--no-avoid", "--json"], cwd=ROOT, capture_output=True,
+                            text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     out = json.loads(result.stdout)
     cloud = out["cloud"]
