@@ -51,13 +51,7 @@ def plot_paths(path: str | Path, paths: dict[str, list[tuple[float, float]]], ti
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
-    try:
-        fig.savefig(path, bbox_inches="tight")
-    except OSError as exc:
-        raise ValueError(f"cannot write plot {path}: {exc.strerror}") from None
-    finally:
-        plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 ESTIMATE_COLOURS = ("tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive", "tab:cyan")
@@ -120,6 +114,11 @@ def plot_run(path: str | Path, record, planner=None, world=None, robot_radius_m:
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, fontsize=8)
     ax.set_title(title, fontsize=10)
+    return _save(fig, path)
+
+
+def _save(fig, path: Path) -> Path:
+    """Writes the figure and closes it; a file that cannot be written is one ValueError line."""
     try:
         fig.savefig(path, bbox_inches="tight")
     except OSError as exc:
