@@ -167,6 +167,10 @@ class AvoidancePlanner:
         self._pose = None  # the latest pose (the side sensors' echoes are placed from it)
         self._pose_at_start = None  # the first pose: whether the way ahead is seen from it
         self._room_asked = None  # the last _room answer, by what it was asked of
+        # Where the track runs into a known wall (the robot's disc within half the margin of it),
+        # and how far short of it a stop must be ordered: the braking from cruise, and the margin.
+        self._wall_crossings = self.walls.crossings(self.track, self.r_robot + self.margin / 2) if self.walls else []
+        self._wall_stop_ahead_m = cruise_m_s ** 2 / (2 * accel_m_s2) + self.margin
 
     # ---- the reference the controller follows -----------------------------------------
     def _set_reference(self, trajectory, t0: float, index: PathIndex, track_s=None, hold: bool = False) -> None:
@@ -213,6 +217,8 @@ class AvoidancePlanner:
             self._pose_at_start = pose
             if self.mode == "track" and self._start_unseen(pose) and self._look_first(t, pose):
                 return
+        if self.mode == "track" and self._stop_for_wall(t, pose):
+            return
         if self.mode == "detour" and self.current.progress(pose) >= self._detour_end_s:
             if self._ends_beside:
                 self._stop(t, pose, self._ends_beside)
@@ -332,6 +338,17 @@ class AvoidancePlanner:
             return False
         self._plan_for_known(t, pose)
         return True
+
+    def _stop_for_wall(self, t: float, pose) -> bool:
+        """A safe stop short of where the track runs into a known wall (its echoes are the wall's,
+        not an obstacle's, and no detour can go round it). True if stopped."""
+        for s_wall, (x, y) in self._wall_crossings:
+            if self._s_track <= s_wall:
+                if self._s_track >= s_wall - self._wall_stop_ahead_m:
+                    self._stop(t, pose, f"the track runs into a mapped wall at ({x:.2f}, {y:.2f})")
+                    return True
+                return False
+        return False
 
     def _wall_echo(self, pose, sensor: int, distance: float, point, origin) -> bool:
         """Whether a reading is a known wall's: near the wall, or the nearest wall across the cone."""

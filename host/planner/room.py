@@ -7,6 +7,7 @@ import numpy as np
 
 WALL_ECHO_M = 0.10  # an echo this near a known wall is the wall's (the map's and the pose's errors)
 CONE_RAYS = 9  # rays across a sensor's cone where its nearest wall is looked for
+CROSSING_STEP_M = 0.02  # the track is sampled this finely for where its corridor meets a wall
 
 
 class Walls:
@@ -32,6 +33,26 @@ class Walls:
             u = (wx * dy - wy * dx) / denom   # along the wall
         hit = (np.abs(denom) > 1e-12) & (t >= 0.0) & (u >= 0.0) & (u <= 1.0)
         return np.where(hit, t, np.inf).min(axis=1) if len(self._a) else np.full(len(x), np.inf)
+
+    def distances(self, points) -> np.ndarray:
+        """For each point (an N x 2 array), its distance to the nearest wall (inf: no walls)."""
+        p = np.asarray(points, dtype=float).reshape(-1, 1, 2)
+        if self.empty:
+            return np.full(len(p), np.inf)
+        w = p - self._a[None, :, :]
+        f = np.clip((w * self._e[None, :, :]).sum(axis=2) / self._e2[None, :], 0.0, 1.0)
+        d = np.hypot(w[..., 0] - f * self._e[None, :, 0], w[..., 1] - f * self._e[None, :, 1])
+        return d.min(axis=1)
+
+    def crossings(self, track, clearance_m: float) -> list[tuple[float, tuple[float, float]]]:
+        """Where the robot on the track (a PathIndex) would first come within `clearance_m` of a
+        wall, each time it does: (arc length, the track's point there). A detour keeps within the
+        walls and so cannot go round one: the robot has to stop short of these."""
+        s = np.arange(0.0, track.length_m + CROSSING_STEP_M, CROSSING_STEP_M)
+        points = np.array(track.points_at(s, np.zeros_like(s)))
+        inside = self.distances(points) < clearance_m
+        first = np.flatnonzero(inside & ~np.r_[False, inside[:-1]])
+        return [(float(s[i]), (float(points[i, 0]), float(points[i, 1]))) for i in first]
 
     def near(self, point, within_m: float = WALL_ECHO_M) -> bool:
         """Whether a point lies within `within_m` of a wall."""
