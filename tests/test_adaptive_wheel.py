@@ -41,7 +41,7 @@ def test_while_saturated_the_reference_model_follows_what_the_wheel_can_do():
         wanted = wheel.control(dt, v, r, saturated)
         sent, linear, saturated = actuate([wanted], [wheel.d_hat])
         applied = linear[0]
-        wheel.excess = applied - wanted
+        wheel.commanded(wanted, applied)
         steady = -b * applied / a
         v = steady + (v - steady) * math.exp(a * dt)
     assert saturated
@@ -61,3 +61,23 @@ def test_with_rules_that_differ_the_top_speed_is_the_models_own_fixed_point():
     settles = b * (1.0 - wheel.d_hat) / -a
     assert forward < SETTINGS.centers[-1] * NOMINAL.v_max_m_s  # inside the blend: the case at issue
     assert forward == pytest.approx(settles, rel=0.1)
+
+
+def test_the_controller_feeds_what_saturation_took_away_into_each_reference_model():
+    """FAPC asked to go while its wheels stay stalled: the reference models run ahead of the
+    measured speed, the error feedback drives the law past the servo's range and the commands clip;
+    each clipped wheel's reference-model input is then r less what was taken away (pulled back
+    towards 0), so the model follows what the wheel is given rather than run on to r."""
+    from host.control.base import Measurement, RefPoint
+    from host.control.fapc import Fapc
+
+    fapc = Fapc(load_robot(), load_controller_config())
+    fapc.reset(Measurement(0.0, 0.015, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0))
+    ahead = lambda t: RefPoint(0.5 * t, 0.0, 0.0, 0.5, 0.0, 0.0)  # noqa: E731
+    clipped = []
+    for k in range(1, 40):
+        fapc.step(Measurement(0.015 * k, 0.015, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0), ahead)
+        taken = [w.model_input() - w.r_prev for w in fapc.wheels]
+        clipped += [(w.r_prev, d) for w, d in zip(fapc.wheels, taken) if abs(d) > 1e-6]
+    assert len(clipped) >= 10, "the stalled wheels' commands never clipped"
+    assert all(d * r < 0 for r, d in clipped)

@@ -100,6 +100,11 @@ class AdaptiveWheel:
             out.append(v_max * _first_root(balance, edges))
         return out[0], out[1]
 
+    def commanded(self, wanted: float, applied: float) -> None:
+        """The law's u and the command that went out (clipped to the servo's range and the dead
+        zone's inverse): what saturation took away enters the reference model (model_input)."""
+        self.excess = applied - wanted
+
     def model_input(self) -> float:
         """The reference model's input from the last control: r, plus what saturation took away
         (a modified reference model, Karason and Annaswamy 1994): e then measures the parameter

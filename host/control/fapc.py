@@ -102,7 +102,7 @@ class Fapc:
         commands, linear, clipped = actuate(wanted, [wheel.d_hat for wheel in self.wheels])
         saturated = clipped or factor < 1.0
         for wheel, u, lin in zip(self.wheels, wanted, linear):
-            wheel.excess = lin - u
+            wheel.commanded(u, lin)
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
         self.model_inputs.add(m.t_s + m.delay_s, tuple(wheel.model_input() for wheel in self.wheels))
         self.saturated = saturated
