@@ -104,12 +104,10 @@ def test_the_disturbed_demo_says_where_odometry_and_the_truth_end(tmp_path):
     assert report["collisions"] == 0
     assert report["odometry_time_s"] is not None
     line = next(x for x in result.stdout.splitlines() if "time to the end" in x)
-    if report["arrived"]:
-        assert f"{report['time_s']:.2f} s" in line
-    else:
-        assert report["end_error_cm"] > 3.0
-        assert f"by odometry {report['odometry_time_s']:.2f} s" in line
-        assert f"true end is {report['end_error_cm']:.1f} cm away" in line
+    # The creep takes 3 % of the 4 m track: 11-12.4 cm short over seeds 1-24 (docs/avoidance.md).
+    assert not report["arrived"] and 6.0 < report["end_error_cm"] < 18.0
+    assert f"by odometry {report['odometry_time_s']:.2f} s" in line
+    assert f"true end is {report['end_error_cm']:.1f} cm away" in line
 
 
 def test_the_disturbed_demo_in_the_room_ends_where_it_believes(tmp_path):

@@ -85,5 +85,17 @@ def test_optimum_is_a_clear_path_and_straight_when_nothing_is_in_the_way():
     length, path = graph.path((world.start.x_m, world.start.y_m), (world.goal.x_m, world.goal.y_m))
     assert math.isfinite(length) and len(path) > 2
     assert obstacles.segments_clear(path[:-1], path[1:], 0.284 - 1e-6).all()
-    assert graph.length((1.0, 5.0), (1.0, 5.5)) == pytest.approx(0.5) or not obstacles.segments_clear(
-        np.array([[1.0, 5.0]]), np.array([[1.0, 5.5]]), 0.284)[0]
+    # Segments that clear every obstacle by more than the robot's 0.284 m, by the emulator's own
+    # World.clearance sampled along them (not the graph's geometry): the graph's answer is their
+    # straight length; those that come nearer are not.
+    def least_clearance(a, b):
+        return min(world.clearance(*(np.add(a, f * np.subtract(b, a)))) for f in np.linspace(0.0, 1.0, 101))
+
+    rng = np.random.default_rng(2)
+    segments = [(tuple(p), tuple(p + (0.0, 0.5))) for p in rng.uniform(0.5, 9.0, (400, 2))]
+    free = [seg for seg in segments if least_clearance(*seg) > 0.284 + 0.01][:20]
+    assert len(free) == 20
+    for a, b in free:
+        assert graph.length(a, b) == pytest.approx(0.5, abs=1e-9)
+    near = [seg for seg in segments if least_clearance(*seg) < 0.284 - 0.01][:20]
+    assert len(near) == 20 and all(graph.length(a, b) > 0.5 + 1e-6 for a, b in near)

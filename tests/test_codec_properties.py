@@ -78,8 +78,14 @@ def test_garbage_right_before_a_frame_only_hides_it_behind_a_valid_check(junk, f
     # longer than what follows it waits for those bytes: hypothesis found junk b"\xa5 " opening a
     # 7-byte SET candidate before a 4-byte frame.)
     decoder = fr.FrameDecoder(fr.DOWNLINK)
-    got = [fr.encode_frame(f.type, f.seq, f.payload) for f in decoder.feed(junk + frame + bytes(fr.MAX_FRAME))]
-    assert frame in got or len(got) > 0
+    stream = junk + frame + bytes(fr.MAX_FRAME)
+    got = [fr.encode_frame(f.type, f.seq, f.payload) for f in decoder.feed(stream)]
+    if frame in got:
+        return
+    # Hidden: then a frame decoded from the garbage must span the frame's first byte.
+    start = len(junk)
+    spans = [(i, i + len(g)) for g in got for i in range(len(stream)) if stream.startswith(g, i)]
+    assert any(a < start < b for a, b in spans), (got, frame)
     if frame not in got:
         assert fr.SYNC in junk
 

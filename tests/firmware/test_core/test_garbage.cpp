@@ -43,6 +43,14 @@ TEST_CASE("every single-bit and every double-bit corruption of a set frame is re
   uint8_t good[kMaxFrame];
   const uint8_t payload[3] = {10, 20, 30};
   const uint8_t n = encode_frame(kSet, 4, payload, 3, good);
+  {
+    // The frame itself is taken and moves the motors, so "neutral" below is a real observation.
+    LinkFixture f;
+    f.hal.send(std::vector<uint8_t>(good, good + n));
+    f.run_until(2000);
+    CHECK(f.link.parser_counters().frames_ok == 1);
+    CHECK_FALSE(neutral_throughout(f.hal));
+  }
   int refused = 0;
   for (int a = 0; a < n * 8; ++a) {
     for (int b = a; b < n * 8; ++b) {
@@ -52,8 +60,8 @@ TEST_CASE("every single-bit and every double-bit corruption of a set frame is re
       if (b != a) bad[b / 8] ^= static_cast<uint8_t>(1 << (b % 8));
       f.hal.send(bad);
       f.run_until(2000);
-      CHECK(neutral_throughout(f.hal));
-      ++refused;
+      const ParserCounters& c = f.link.parser_counters();
+      if (neutral_throughout(f.hal) && c.frames_ok == 0) ++refused;
     }
   }
   CHECK(refused == (n * 8) * (n * 8 + 1) / 2);
