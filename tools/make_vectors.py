@@ -1,7 +1,10 @@
 """Writes tests/vectors/protocol.txt, the protocol test vectors shared by the C++ and Python tests.
 
-Each case states the outcome it was built for (asserted here against the Python decoder), so a
-change in either decoder or in this file shows up in both test suites.
+Each case states the outcome it was built for, worked out by hand from docs/protocol.md, and a
+second, independent account of it comes from `spec_decode` below: the documented algorithm
+written over the whole buffer at once, with its own table of lengths (the docs' tables), not the
+host's streaming decoder. The file is written only when the stated outcome, the model's and the
+Python decoder's agree; the C++ and Python test suites then check their decoders against it.
 
 Line formats (fields separated by " | "):
   crc8  | NAME | HEX | CRC
@@ -30,16 +33,53 @@ def hexs(data: bytes) -> str:
     return data.hex(" ").upper() if data else "-"
 
 
-def frame_case(lines, name, direction, data, expect_frames, crc=0, bad=0, junk=None):
+# Payload bytes by direction and type (docs/protocol.md's tables); STATE alone has a CRC-8.
+SPEC_PAYLOAD = {"down": {0x2: 3, 0x3: 3, 0x4: 0, 0x5: 0, 0x6: 0, 0x7: 0, 0x8: 1, 0x9: 4},
+                "up": {0x1: 11, 0x6: 27, 0x7: 24}}
+SPEC_SYNC, SPEC_STATE = 0xA5, 0x1
+
+
+def spec_decode(data: bytes, direction: str):
+    """The documented algorithm over a whole buffer: scan for SYNC (other bytes are junk); an
+    unknown type drops the sync byte (a bad header); a candidate waits for its whole length; one
+    that fails its check gives up its first byte and the rest is scanned again. Returns the
+    frames (type, seq, payload), crc errors, bad headers, junk bytes and bytes still pending."""
+    frames, crc, bad, junk, i = [], 0, 0, 0, 0
+    while i < len(data):
+        if data[i] != SPEC_SYNC:
+            junk, i = junk + 1, i + 1
+            continue
+        if i + 1 == len(data):
+            break
+        kind = data[i + 1] >> 4
+        if kind not in SPEC_PAYLOAD[direction]:
+            bad, junk, i = bad + 1, junk + 1, i + 1
+            continue
+        width = 1 if kind == SPEC_STATE else 2
+        end = i + 2 + SPEC_PAYLOAD[direction][kind] + width
+        if end > len(data):
+            break
+        body, check = data[i + 1:end - width], int.from_bytes(data[end - width:end], "little")
+        if check == (fr.crc8(body) if width == 1 else fr.crc16(body)):
+            frames.append((kind, data[i + 1] & 0xF, bytes(body[1:])))
+            i = end
+        else:
+            crc, junk, i = crc + 1, junk + 1, i + 1
+    return frames, crc, bad, junk, len(data) - i
+
+
+def frame_case(lines, name, direction, data, expect_frames, crc=0, bad=0, junk=0):
+    """crc, bad, junk: as worked out by hand; None: the model's (seeded garbage, too long to count)."""
     decoder = fr.FrameDecoder(direction)
     got = decoder.feed(data)
     want = [(int(t), s, bytes(p)) for t, s, p in expect_frames]
+    model_frames, model_crc, model_bad, model_junk, pending = spec_decode(data, direction)
+    assert model_frames == want and pending == 0, (name, model_frames, pending)
+    stated = (model_crc if crc is None else crc, model_bad if bad is None else bad, model_junk if junk is None else junk)
+    assert (model_crc, model_bad, model_junk) == stated, (name, "model", model_crc, model_bad, model_junk)
     assert [(f.type, f.seq, f.payload) for f in got] == want, (name, got)
     c = decoder.counters
-    if crc is not None:
-        assert (c.crc_errors, c.bad_headers) == (crc, bad), (name, c)
-    if junk is not None:
-        assert c.junk_bytes == junk, (name, c)
+    assert (c.crc_errors, c.bad_headers, c.junk_bytes) == stated, (name, c)
     framestr = " ".join(f"{t}.{s}.{p.hex().upper()}" for t, s, p in want) or "-"
     lines.append(f"frames | {name} | {direction} | {hexs(data)} | {framestr} | "
                  f"crc={c.crc_errors} bad={c.bad_headers} junk={c.junk_bytes}")
@@ -63,7 +103,7 @@ def main():
     set0 = msg.encode_set(0, neutral)
     stop = msg.encode_stop(1)
     # Every command, alone.
-    frame_case(lines, "set_neutral", down, set0, [(T.SET, 0, neutral)], junk=0)
+    frame_case(lines, "set_neutral", down, set0, [(T.SET, 0, neutral)])
     frame_case(lines, "set_extremes_seq15", down, msg.encode_set(15, (0, 254, 128)), [(T.SET, 15, b"\x00\xfe\x80")])
     frame_case(lines, "set_report", down, msg.encode_set(3, (100, 127, 200), report=True), [(T.SET_REPORT, 3, bytes((100, 127, 200)))])
     frame_case(lines, "report", down, msg.encode_report(4), [(T.REPORT, 4, b"")])
@@ -77,9 +117,11 @@ def main():
     frame_case(lines, "sync_value_in_payload", down, msg.encode_set(9, (0xA5, 0xA5, 0xA5)), [(T.SET, 9, b"\xa5\xa5\xa5")])
     # Several in a row.
     b2b = set0 + stop + msg.encode_report(2)
-    frame_case(lines, "back_to_back", down, b2b, [(T.SET, 0, neutral), (T.STOP, 1, b""), (T.REPORT, 2, b"")], junk=0)
+    frame_case(lines, "back_to_back", down, b2b, [(T.SET, 0, neutral), (T.STOP, 1, b""), (T.REPORT, 2, b"")])
     # Damage of every kind, each followed by a whole frame that must come through.
-    frame_case(lines, "truncated_then_frame", down, set0[:4] + stop, [(T.STOP, 1, b"")], crc=1)
+    # The SET's first 4 bytes and the STOP's first 3 make a 7-byte candidate that fails; its 4
+    # bytes before the STOP are junk, one at a time, and the STOP is found by the re-scan.
+    frame_case(lines, "truncated_then_frame", down, set0[:4] + stop, [(T.STOP, 1, b"")], crc=1, junk=4)
     flipped = bytearray(set0)
     flipped[3] ^= 0x04
     frame_case(lines, "bit_flip_payload_then_frame", down, bytes(flipped) + stop, [(T.STOP, 1, b"")], crc=1, junk=len(set0))
@@ -87,15 +129,15 @@ def main():
     bad_crc[-1] ^= 0xFF
     frame_case(lines, "corrupted_crc_then_frame", down, bytes(bad_crc) + stop, [(T.STOP, 1, b"")], crc=1, junk=len(set0))
     inserted = set0[:3] + b"\x55" + set0[3:]
-    frame_case(lines, "inserted_byte_then_frame", down, inserted + stop, [(T.STOP, 1, b"")], crc=1)
+    frame_case(lines, "inserted_byte_then_frame", down, inserted + stop, [(T.STOP, 1, b"")], crc=1, junk=8)
     lost = set0[:2] + set0[3:]
-    frame_case(lines, "lost_byte_then_frame", down, lost + stop, [(T.STOP, 1, b"")], crc=1)
+    frame_case(lines, "lost_byte_then_frame", down, lost + stop, [(T.STOP, 1, b"")], crc=1, junk=6)
     frame_case(lines, "leading_junk", down, b"\x00\xff\x13\x37" + set0, [(T.SET, 0, neutral)], junk=4)
     # The sync value is no valid header (type 0xA is unused), so repeated syncs cost nothing more.
     frame_case(lines, "repeated_sync", down, b"\xa5\xa5\xa5" + set0, [(T.SET, 0, neutral)], bad=3, junk=3)
     frame_case(lines, "unknown_type", down, b"\xa5\xf0\x01\x02" + stop, [(T.STOP, 1, b"")], bad=1, junk=4)
     frame_case(lines, "uplink_type_on_downlink", down, fr.encode_frame(T.STATE, 0, bytes(11)) + stop,
-               [(T.STOP, 1, b"")], bad=1)
+               [(T.STOP, 1, b"")], bad=1, junk=14)
     # Pure garbage: seeded bytes with no sync; then the same garbage with syncs sprinkled in.
     rng = random.Random(2)
     garbage = bytes(b for b in (rng.randrange(256) for _ in range(400)) if b != fr.SYNC)
@@ -103,15 +145,15 @@ def main():
     noisy = bytearray(rng.randrange(256) for _ in range(200))
     for i in range(0, 200, 17):
         noisy[i] = fr.SYNC
-    # 40 zero bytes flush any candidate the garbage started; the counters are recorded as found.
+    # 40 zero bytes flush any candidate the garbage started; the counters are the model's.
     frame_case(lines, "garbage_with_syncs_then_frame", down, bytes(noisy) + b"\x00" * 40 + set0,
-               [(T.SET, 0, neutral)], crc=None)
+               [(T.SET, 0, neutral)], crc=None, bad=None, junk=None)
 
     # Uplink: replies the MCU sends.
     state = msg.State(0x1234, 5, msg.FLAG_HOLDING, (100, -2, 32767),
                       msg.SonarReading(2, 87, False, 9))
     sframe = fr.encode_frame(T.STATE, 3, state.to_payload())
-    frame_case(lines, "state", up, sframe, [(T.STATE, 3, state.to_payload())], junk=0)
+    frame_case(lines, "state", up, sframe, [(T.STATE, 3, state.to_payload())])
     boot = msg.State(0, 0, msg.FLAG_HOLDING, (0, 0, 0), msg.SonarReading(None, None, False, 0))
     frame_case(lines, "state_boot", up, fr.encode_frame(T.STATE, 0, boot.to_payload()), [(T.STATE, 0, boot.to_payload())])
     no_echo = msg.State(0xFFFF, 15, 0, (-32768, 0, 1), msg.SonarReading(5, None, True, 15))
@@ -122,8 +164,8 @@ def main():
     frame_case(lines, "stats_reply", up, fr.encode_frame(T.STATS, 2, stats), [(T.STATS, 2, stats)])
     bad_state = bytearray(sframe)
     bad_state[6] ^= 0x10
-    frame_case(lines, "state_corrupted_then_state", up, bytes(bad_state) + sframe, [(T.STATE, 3, state.to_payload())], crc=1)
-    frame_case(lines, "downlink_type_on_uplink", up, set0 + sframe, [(T.STATE, 3, state.to_payload())], bad=1)
+    frame_case(lines, "state_corrupted_then_state", up, bytes(bad_state) + sframe, [(T.STATE, 3, state.to_payload())], crc=1, junk=14)
+    frame_case(lines, "downlink_type_on_uplink", up, set0 + sframe, [(T.STATE, 3, state.to_payload())], bad=1, junk=7)
 
     # SONAR_ORDER payloads as the MCU reads them (6 sensors): the order, or "refused".
     def order_case(name, payload, want):
