@@ -73,6 +73,35 @@ TEST_CASE("boot sends neutral; a set is sent; silence stops the motors at 250 ms
   CHECK(io.timeout_stops() == 1);
 }
 
+TEST_CASE("a steady stream of SETs keeps the robot driving; the stop comes 250 ms after the last") {
+  // Each SET restarts the timeout: a host sending every 100 ms for 1 s is never stopped.
+  FakeHal hal;
+  RobotIo io(hal);
+  io.begin(0);
+  const uint8_t go[3] = {200, 60, 127};
+  uint8_t t[3];
+  bool drove_throughout = true;
+  uint32_t last_set = 0;
+  for (hal.now = 1000; hal.now <= 1001000; hal.now += 1000) {
+    if ((hal.now - 1000) % 100000 == 0) {
+      io.set_targets(go);
+      last_set = hal.now;
+    }
+    io.service(hal.now);
+    drove_throughout = drove_throughout && hal.last_targets(t) && t[0] == 200;
+  }
+  CHECK(drove_throughout);
+  CHECK(io.timeout_stops() == 0);
+  for (; hal.now < last_set + 250000; hal.now += 1000) io.service(hal.now);
+  REQUIRE(hal.last_targets(t));
+  CHECK(t[0] == 200);
+  hal.now = last_set + 250000;
+  io.service(hal.now);
+  REQUIRE(hal.last_targets(t));
+  CHECK((t[0] == 127 && t[1] == 127 && t[2] == 127));
+  CHECK(io.timeout_stops() == 1);
+}
+
 TEST_CASE("stop is immediate") {
   FakeHal hal;
   RobotIo io(hal);
