@@ -34,6 +34,24 @@
 #define KIWI_TELEMETRY_PERIOD_MS 15
 #endif
 
+// Raw protocol (megaatmega2560_raw): the most one motion packet may move a wheel's target away
+// from neutral, in Mini SSC steps. The paper's packet has no check, and continuous random bytes
+// form ~7.2 motion packets/s at 9600 baud (docs/protocol.md), each of which could otherwise jump
+// a wheel to full speed. 16 steps is 1/8 of the 127 from neutral to full: a host sending at the
+// paper's 15 ms loop (section V, "c=15ms") reaches full target with its 8th packet, 105 ms after
+// its first, about the motors' own 80 ms time constant (config/robot.toml). Towards neutral a
+// packet acts at once, so a stop is never delayed.
+#ifndef KIWI_RAW_SLEW_STEP
+#define KIWI_RAW_SLEW_STEP 16
+#endif
+
+// Raw protocol, opt-in (-D KIWI_RAW_CONFIRM=1): a motion packet acts only when it follows another
+// motion packet with the same three targets back to back (no byte dropped, no silence between),
+// so noise must form two equal packets with no byte between them to move a motor (docs/protocol.md).
+#ifndef KIWI_RAW_CONFIRM
+#define KIWI_RAW_CONFIRM 0
+#endif
+
 // Safety stop: motors to neutral when no motion command arrived for this long (issue 2 item 7).
 #ifndef KIWI_COMMAND_TIMEOUT_MS
 #define KIWI_COMMAND_TIMEOUT_MS 250

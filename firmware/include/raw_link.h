@@ -4,6 +4,7 @@
 
 #include "hal.h"
 #include "kiwi_config.h"
+#include "raw_guard.h"
 #include "robot_io.h"
 
 namespace kiwi {
@@ -26,9 +27,12 @@ struct RawStats {
 
 class RawPacketParser {
  public:
-  RawPacketParser() : count_(0), last_us_(0), stats_() {}
+  RawPacketParser() : count_(0), last_us_(0), clean_(false), back_to_back_(false), stats_() {}
   // Returns true when buf holds a whole valid packet.
   bool push(uint8_t byte, uint32_t now_us, uint8_t packet[kRawPacketBytes]);
+  // Of the packet push() just returned: it followed the previous packet with no byte dropped
+  // and no silence longer than kRawGapUs between them.
+  bool back_to_back() const { return back_to_back_; }
   const RawStats& stats() const { return stats_; }
   RawStats& stats() { return stats_; }
 
@@ -36,21 +40,26 @@ class RawPacketParser {
   uint8_t buf_[kRawPacketBytes];
   uint8_t count_;
   uint32_t last_us_;
+  bool clean_;  // nothing dropped since the last packet
+  bool back_to_back_;
   RawStats stats_;
 };
 
 class RawLink {
  public:
-  RawLink(Hal& hal, RobotIo& io) : hal_(hal), io_(io), want_reply_(false), reply_mode_(0) {}
+  RawLink(Hal& hal, RobotIo& io, bool confirm = KIWI_RAW_CONFIRM)
+      : hal_(hal), io_(io), confirm_(confirm), want_reply_(false), reply_mode_(0) {}
   void begin() {}
   void service(uint32_t now_us);
   const RawStats& stats() const { return parser_.stats(); }
 
  private:
   void send_reply();
+  void move(const uint8_t requested[KIWI_WHEEL_COUNT]);
   Hal& hal_;
   RobotIo& io_;
   RawPacketParser parser_;
+  RawConfirm confirm_;
   bool want_reply_;
   uint8_t reply_mode_;
 };

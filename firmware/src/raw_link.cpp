@@ -1,4 +1,4 @@
-// The paper's raw packet protocol: packet assembly with gap and mode resync, replies.
+// The paper's raw packet protocol: packet assembly with gap and mode resync, guarded motion, replies.
 #include "raw_link.h"
 
 #include "maestro.h"
@@ -7,13 +7,18 @@
 namespace kiwi {
 
 bool RawPacketParser::push(uint8_t byte, uint32_t now_us, uint8_t packet[kRawPacketBytes]) {
-  if (count_ > 0 && static_cast<uint32_t>(now_us - last_us_) > kRawGapUs) {
-    count_ = 0;
-    ++stats_.gaps;
-  }
+  const bool silence = static_cast<uint32_t>(now_us - last_us_) > kRawGapUs;
   last_us_ = now_us;
+  if (silence) {
+    clean_ = false;
+    if (count_ > 0) {
+      count_ = 0;
+      ++stats_.gaps;
+    }
+  }
   if (count_ == 0 && (byte < 1 || byte > 3)) {
     ++stats_.bad_modes;
+    clean_ = false;
     return false;
   }
   buf_[count_++] = byte;
@@ -22,11 +27,14 @@ bool RawPacketParser::push(uint8_t byte, uint32_t now_us, uint8_t packet[kRawPac
   for (uint8_t i = 1; i < kRawPacketBytes; ++i) {
     if (buf_[i] > kMaxTarget) {
       ++stats_.bad_targets;
+      clean_ = false;
       return false;
     }
   }
   for (uint8_t i = 0; i < kRawPacketBytes; ++i) packet[i] = buf_[i];
   ++stats_.packets_ok;
+  back_to_back_ = clean_;
+  clean_ = true;
   return true;
 }
 
@@ -50,13 +58,22 @@ void RawLink::send_reply() {
   hal_.link_write(r, kRawReplyBytes);
 }
 
+// The slew limit applies after the safety stop: once it has put the targets back to neutral,
+// motion starts again from there one step at a time.
+void RawLink::move(const uint8_t requested[KIWI_WHEEL_COUNT]) {
+  const uint8_t* current = io_.targets();
+  uint8_t next[KIWI_WHEEL_COUNT];
+  for (uint8_t i = 0; i < KIWI_WHEEL_COUNT; ++i) next[i] = raw_slew_limit(current[i], requested[i]);
+  io_.set_targets(next);
+}
+
 void RawLink::service(uint32_t now_us) {
   uint8_t packet[kRawPacketBytes];
   for (uint8_t n = 0; n < 32; ++n) {
     const int16_t b = hal_.link_read();
     if (b < 0) break;
     if (!parser_.push(static_cast<uint8_t>(b), now_us, packet)) continue;
-    if (packet[0] == 2 || packet[0] == 3) io_.set_targets(packet + 1);
+    if (confirm_.admit(packet, parser_.back_to_back())) move(packet + 1);
     if (packet[0] == 1 || packet[0] == 3) {
       want_reply_ = true;
       reply_mode_ = packet[0];
