@@ -74,7 +74,7 @@ $$($(1)_DIR)/firmware.hex: $$($(1)_DIR)/firmware.elf
 	@avr-objcopy -O ihex -R .eeprom $$< $$@
 endef
 
-AVR_ENVS := megaatmega2560 megaatmega2560_115200 megaatmega2560_raw
+AVR_ENVS := megaatmega2560 megaatmega2560_115200 megaatmega2560_raw megaatmega2560_raw_confirm
 $(foreach env,$(AVR_ENVS),$(eval $(call avr_image,$(env))))
 
 firmware: deps $(foreach env,$(AVR_ENVS),$(BUILD)/$(env)/firmware.hex)

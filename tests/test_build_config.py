@@ -8,7 +8,7 @@ import subprocess
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-AVR_ENVS = ["megaatmega2560", "megaatmega2560_115200", "megaatmega2560_raw"]
+AVR_ENVS = ["megaatmega2560", "megaatmega2560_115200", "megaatmega2560_raw", "megaatmega2560_raw_confirm"]
 
 
 def _ini():
@@ -30,6 +30,7 @@ def test_platformio_ini_has_the_environments_users_need():
     mega = ini["env:megaatmega2560"]
     assert (mega["platform"], mega["board"], mega["framework"]) == ("atmelavr", "megaatmega2560", "arduino")
     assert "KIWI_PROTOCOL_RAW=1" in ini.get("env:megaatmega2560_raw", "build_flags")
+    assert "KIWI_RAW_CONFIRM=1" in ini.get("env:megaatmega2560_raw_confirm", "build_flags")
     assert ini.get("env:native", "platform") == "native"
     assert ini.get("env:native", "test_framework") == "doctest"
     assert ini.get("env:native", "test_build_src") == "yes"

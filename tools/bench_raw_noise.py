@@ -93,20 +93,17 @@ def _changes(log) -> int:
 
 def host_ramp(elf: str, repeat: int) -> tuple[float, int]:
     """A host asking for full speed on all wheels every 15 ms (each packet sent `repeat` times in a
-    row, for the confirm rule): seconds from its first packet to all three targets at 254."""
+    row, for the confirm rule): seconds from its first packet reaching the MCU to all three targets
+    at 254, and how many of its loops' packets had reached the MCU by then."""
     emu = _emulator(elf, 1)
     try:
         packet = raw.encode_raw(raw.MODE_SET, (FULL, FULL, FULL)) * repeat
-        sent, t0 = 0, emu.now
-        while emu.now < t0 + 1.0:
+        while emu.now < 1.0:
             emu.host_write(packet)
-            sent += 1
             emu.advance_to(emu.now + HOST_PERIOD_S)
-            if emu.firmware.targets == (FULL, FULL, FULL):
-                break
-        first_in = emu.firmware.downlink_log[0][0]
-        done = max(t for t, channel, target in emu.firmware.maestro_log if target == FULL)
-        return done - first_in, sent
+        log, arrivals = emu.firmware.maestro_log, [t for t, _ in emu.firmware.downlink_log]
+        t_full = max(min(t for t, channel, target in log if channel == c and target == FULL) for c in range(3))
+        return t_full - arrivals[0], sum(1 for t in arrivals if t <= t_full)
     finally:
         emu.close()
 
@@ -149,9 +146,9 @@ def main(argv=None) -> int:
     print(f" mean  {mean['motion_per_s']:8.2f}  {'':7}  {max(r['peak'] for r in rows):4d}  {mean['mean']:4.1f}  "
           f"{mean['path_m']:6.3f}  {mean['net_m']:5.3f}  {mean['turn_deg']:8.1f}   "
           f"(path max {max(r['path_m'] for r in rows):.3f} m)")
-    ramp_s, sent = host_ramp(args.elf, 2 if args.confirm else 1)
+    ramp_s, loops = host_ramp(args.elf, 2 if args.confirm else 1)
     print(f"host at 15 ms asking 254 on all wheels: full target {1000 * ramp_s:.1f} ms after its first packet "
-          f"reached the MCU ({sent} loops)")
+          f"reached the MCU, with the packet of its loop {loops}")
     return 0
 
 

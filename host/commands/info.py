@@ -2,9 +2,11 @@
 from __future__ import annotations
 
 import json
+import sys
 
 from host.commands.common import add_port_options, finite, open_link
 from host.link import Sample
+from host.raw_probe import RAW_WARNING, RawProtocolRobot
 from host.robot import load_robot
 
 
@@ -23,7 +25,10 @@ def add_parser(subparsers):
 def run(args) -> int:
     robot = load_robot(args.robot)
     finite("--listen", args.listen, 0.0, 3600.0, "s")
-    link = open_link(args, robot)
+    try:
+        link = open_link(args, robot)
+    except RawProtocolRobot as raw:
+        return _report_raw(args, raw)
     try:
         ident = link.identify
         end = link.clock() + args.listen
@@ -61,4 +66,19 @@ def run(args) -> int:
         print("  mcu: " + ", ".join(f"{k} {v}" for k, v in mcu.items()))
     else:
         print("  mcu: no STATS reply")
+    return 0
+
+
+def _report_raw(args, raw: RawProtocolRobot) -> int:
+    """A raw-protocol robot: the warning, then what its mode 1 reply says."""
+    sys.stderr.write(f"kiwi info: warning: {raw.name} {RAW_WARNING}\n")
+    reply = raw.reply
+    report = dict(port=raw.name, protocol="raw", sonar_cm=list(reply.sonar_cm),
+                  wheel_counts_per_s=list(reply.wheel_counts_per_s))
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"{raw.name}: the paper's raw 4-byte protocol (no IDENTIFY, no telemetry, no integrity check)")
+    print(f"  sonars {['-' if d is None else d for d in reply.sonar_cm]} cm; "
+          f"wheels {list(reply.wheel_counts_per_s)} counts/s")
     return 0

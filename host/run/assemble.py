@@ -34,14 +34,22 @@ class RunOutcome:
 
 
 def open_link(port: str, robot, baud: int | None = None, timeout_s: float = 1.0):
-    """The robot at `port` (any pyserial URL, or emu://), opened and identified."""
+    """The robot at `port` (any pyserial URL, or emu://), opened and identified. A robot that
+    gives no IDENTIFY answer but a raw reply raises RawProtocolRobot (host/raw_probe.py)."""
     import sim_device
-    from host.link import Link
+    from host.link import Link, LinkError
+    from host.raw_probe import RawProtocolRobot, probe_raw
 
     sim_device.register()
     link = Link.open(port, baud if baud is not None else robot.link.baud)
     try:
         link.connect(timeout_s=timeout_s)
+    except LinkError:
+        reply = probe_raw(link, timeout_s) if link.identify is None else None
+        link.close()
+        if reply is not None:
+            raise RawProtocolRobot(link.name, reply) from None
+        raise
     except BaseException:
         link.close()
         raise
