@@ -3,6 +3,7 @@ stream can do to the motors, and the host's warning when it meets such a robot."
 import json
 import math
 import random
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,14 +12,15 @@ import pytest
 
 from device_models import require_firmware_in_the_loop
 from host.protocol import raw
+from host.protocol.messages import MAX_TARGET as FULL, NEUTRAL_TARGET as NEUTRAL
 from sim_device.channel import ChannelParams
 from sim_device.emulator import Emulator, EmulatorConfig
 
 ROOT = Path(__file__).resolve().parent.parent
 RAW_ELF = ROOT / "build" / "megaatmega2560_raw" / "firmware.elf"
 CONFIRM_ELF = ROOT / "build" / "megaatmega2560_raw_confirm" / "firmware.elf"
-SLEW_STEP = 16  # KIWI_RAW_SLEW_STEP, firmware/include/kiwi_config.h
-NEUTRAL, FULL = 127, 254
+SLEW_STEP = int(re.search(r"#define KIWI_RAW_SLEW_STEP (\d+)",
+                          (ROOT / "firmware" / "include" / "kiwi_config.h").read_text()).group(1))
 
 
 def _image(elf: Path) -> str:

@@ -23,13 +23,14 @@ import sys
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
 
 from host.protocol import raw  # noqa: E402
+from host.protocol.messages import MAX_TARGET as FULL, NEUTRAL_TARGET as NEUTRAL  # noqa: E402
+from host.robot import load_robot  # noqa: E402
 from sim_device.channel import ChannelParams  # noqa: E402
 from sim_device.emulator import Emulator, EmulatorConfig  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DEFAULT_ELF = ROOT / "build" / "megaatmega2560_raw" / "firmware.elf"
-NEUTRAL, FULL = 127, 254
-HOST_PERIOD_S = 0.015  # the paper's control loop (section V, "c=15ms")
+HOST_PERIOD_S = load_robot().link.telemetry_period_s  # the paper's 15 ms control loop (config/robot.toml)
 CHUNK_BYTES = 10  # a radio delivers bytes in small bursts; back to back at the RX pin either way
 
 
