@@ -50,6 +50,24 @@ TEST_CASE("mode 1 replies and changes nothing") {
   for (int i = 0; i < 6; ++i) CHECK(proto::get_u16(&f.hal.link_out[1 + 2 * i]) == 0);
 }
 
+TEST_CASE("polling with mode 1 does not keep the robot driving: the stop comes 250 ms after the last motion") {
+  // Only modes 2 and 3 feed the safety stop (docs/protocol.md): a host stuck polling must not
+  // keep the robot on stale targets.
+  RawFixture f;
+  f.hal.send({2, kLow, 127, kHigh});
+  f.run(1000);
+  REQUIRE(f.targets_are(kLow, 127, kHigh));
+  for (int i = 0; i < 4; ++i) {
+    f.hal.send({1, 0, 0, 0});
+    f.run(60000);
+  }
+  CHECK(f.targets_are(kLow, 127, kHigh));  // 241 ms after the motion packet
+  f.hal.send({1, 0, 0, 0});
+  f.run(20000);
+  CHECK(f.targets_are(127, 127, 127));
+  CHECK(f.io.timeout_stops() == 1);
+}
+
 TEST_CASE("mode 3 sets and replies") {
   RawFixture f;
   f.hal.send({3, 120, 127, 134});
