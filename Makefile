@@ -15,9 +15,13 @@ ARDUINO_VARIANT := $(ARDUINO_AVR)/variants/mega
 ARDUINO_VERSION := 10807
 DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config gdb-avr doctest-dev gcc g++ make chromium
 
-BUILD_ID := $(shell printf '%d' 0x$$(git rev-parse --short=8 HEAD 2>/dev/null || echo 0))
+# The build id IDENTIFY reports (tools/build_id.py, shared with PlatformIO's hook). The stamp
+# changes with it, so that a new commit rebuilds the images that carry it.
+BUILD_ID := $(shell $(PYTHON) tools/build_id.py)
+BUILD_ID_STAMP := $(BUILD)/build-id
+$(shell mkdir -p $(BUILD) && (echo $(BUILD_ID) | cmp -s - $(BUILD_ID_STAMP) || echo $(BUILD_ID) > $(BUILD_ID_STAMP)))
 
-.PHONY: all deps venv firmware firmware-test fil test pytest demo bench bench-fil clean
+.PHONY: all deps venv firmware firmware-test fil pio-test test pytest demo bench bench-fil clean
 
 all: firmware
 
@@ -37,7 +41,7 @@ venv: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(VPY) -m pip install -q --upgrade pip
-	$(VPY) -m pip install -q -e '.[test]'
+	$(VPY) -m pip install -q -e '.[test,firmware]'
 	touch $@
 
 # ---- AVR firmware: one image per environment of platformio.ini -------------------------------
@@ -54,7 +58,7 @@ $(1)_COMMON := $$($(1)_BOARD) -Os -ffunction-sections -fdata-sections -flto -I$(
 $(1)_CXX := $$($(1)_COMMON) -fno-exceptions -fno-threadsafe-statics -DDECIMAL_DIG=__DECIMAL_DIG__
 $(1)_OBJS := $$(patsubst %,$$($(1)_DIR)/%.o,$$($(1)_SRCS))
 
-$$($(1)_DIR)/firmware/%.cpp.o: firmware/%.cpp $$(wildcard firmware/include/*.h firmware/src/avr/*.h) platformio.ini
+$$($(1)_DIR)/firmware/%.cpp.o: firmware/%.cpp $$(wildcard firmware/include/*.h firmware/src/avr/*.h) platformio.ini $(BUILD_ID_STAMP)
 	@mkdir -p $$(@D)
 	@echo "  AVR $$<"
 	@avr-g++ $$($(1)_CXX) $$($(1)_FLAGS) -DKIWI_BUILD_ID=$(BUILD_ID)UL -Ifirmware/include -c $$< -o $$@
@@ -111,12 +115,23 @@ $(FIL_BIN): $(FIL_SRCS) $(wildcard sim_device/fil/*.h)
 
 fil: deps $(FIL_BIN)
 
+# ---- PlatformIO: `pio run` of every AVR env and `pio test -e native`, offline -----------------
+# tools/pio_offline.py makes a PlatformIO core of local packages (Debian's toolchain, the platform
+# sources) in build/pio-core and runs pio against it; a network attempt fails the run.
+# tests/test_platformio_build.py then compares these images with the Makefile's (docs/firmware.md).
+
+PIO_OFFLINE := $(VPY) tools/pio_offline.py --core $(BUILD)/pio-core
+
+pio-test: deps venv
+	$(PIO_OFFLINE) run $(foreach env,$(AVR_ENVS),-e $(env))
+	$(PIO_OFFLINE) test -e native
+
 # ---- Everything ------------------------------------------------------------------------------
 
 pytest: venv
 	$(VPY) -m pytest -q tests
 
-test: firmware-test firmware fil pytest
+test: firmware-test firmware fil pio-test pytest
 
 # The paper's two-obstacle experiment (Fig. 8) on the emulated robot, nominal and disturbed.
 demo: firmware venv
@@ -136,4 +151,4 @@ bench-fil: firmware fil venv
 	$(VPY) tools/bench_fil.py
 
 clean:
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) .pio
