@@ -120,7 +120,9 @@ fil: deps $(FIL_BIN)
 # sources) in build/pio-core and runs pio against it; a network attempt fails the run.
 # tests/test_platformio_build.py then compares these images with the Makefile's (docs/firmware.md).
 
-PIO_OFFLINE := $(VPY) tools/pio_offline.py --core $(BUILD)/pio-core
+# The platform sources (platform-atmelavr v5.2.0, platform-native v1.2.1) live outside the tree.
+PIO_PLATFORMS ?= ../shared/platformio
+PIO_OFFLINE := $(VPY) tools/pio_offline.py --core $(BUILD)/pio-core --platforms $(PIO_PLATFORMS)
 
 pio-test: deps venv
 	$(PIO_OFFLINE) run $(foreach env,$(AVR_ENVS),-e $(env))

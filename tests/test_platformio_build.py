@@ -68,7 +68,11 @@ def _identify(elf):
         return json.loads(info.stdout)
     finally:
         emu.send_signal(signal.SIGINT)
-        emu.communicate(timeout=20)
+        try:
+            emu.communicate(timeout=20)
+        except subprocess.TimeoutExpired:
+            emu.kill()
+            emu.communicate()
 
 
 def test_pio_image_identifies_as_the_makefile_image_under_simavr():

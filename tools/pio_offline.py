@@ -85,6 +85,14 @@ def setup(core: pathlib.Path, platforms: pathlib.Path, trap: NetworkTrap) -> boo
     return True
 
 
+def _made_from(core: pathlib.Path) -> pathlib.Path:
+    """The platforms folder of an existing core, so that a later call needs no --platforms."""
+    try:
+        return pathlib.Path(json.loads((core / STAMP).read_text())["platforms"])
+    except (OSError, ValueError, KeyError):
+        return ROOT.parent / "shared" / "platformio"
+
+
 def _digest(paths) -> str:
     sha = hashlib.sha256()
     for path in paths:
@@ -103,8 +111,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--core", type=pathlib.Path, default=ROOT / "build" / "pio-core",
                         help="PlatformIO core folder to make (default build/pio-core)")
-    parser.add_argument("--platforms", type=pathlib.Path, default=ROOT.parent / "shared" / "platformio",
-                        help="folder holding platform-atmelavr and platform-native (default ../shared/platformio)")
+    parser.add_argument("--platforms", type=pathlib.Path, default=None,
+                        help="folder holding platform-atmelavr and platform-native (default: the one the core "
+                             "was made from, else ../shared/platformio)")
     parser.add_argument("pio_args", nargs=argparse.REMAINDER, help="arguments of pio, e.g. run -e native")
     args = parser.parse_args(argv)
     core = args.core.resolve()
@@ -116,7 +125,7 @@ def main(argv=None) -> int:
         return 1
     with NetworkTrap() as trap:
         try:
-            made = setup(core, args.platforms, trap)
+            made = setup(core, args.platforms or _made_from(core), trap)
         except SetupError as exc:
             print(f"pio_offline: {exc}", file=sys.stderr)
             return 1
