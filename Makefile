@@ -21,7 +21,7 @@ BUILD_ID := $(shell $(PYTHON) tools/build_id.py)
 BUILD_ID_STAMP := $(BUILD)/build-id
 $(shell mkdir -p $(BUILD) && (echo $(BUILD_ID) | cmp -s - $(BUILD_ID_STAMP) || echo $(BUILD_ID) > $(BUILD_ID_STAMP)))
 
-.PHONY: all deps venv firmware firmware-test fil pio-test test pytest demo bench bench-fil clean
+.PHONY: all deps venv firmware firmware-test fil test pytest demo bench bench-fil clean
 
 all: firmware
 
@@ -124,9 +124,16 @@ fil: deps $(FIL_BIN)
 PIO_PLATFORMS ?= ../shared/platformio
 PIO_OFFLINE := $(VPY) tools/pio_offline.py --core $(BUILD)/pio-core --platforms $(PIO_PLATFORMS)
 
+.PHONY: pio-test pio-clean
+
 pio-test: deps venv
 	$(PIO_OFFLINE) run $(foreach env,$(AVR_ENVS),-e $(env))
 	$(PIO_OFFLINE) test -e native
+
+# PlatformIO's build output; the offline core is in build/ and goes with it.
+clean: pio-clean
+pio-clean:
+	rm -rf .pio
 
 # ---- Everything ------------------------------------------------------------------------------
 
@@ -153,4 +160,4 @@ bench-fil: firmware fil venv
 	$(VPY) tools/bench_fil.py
 
 clean:
-	rm -rf $(BUILD) .pio
+	rm -rf $(BUILD)
