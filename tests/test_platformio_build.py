@@ -115,3 +115,17 @@ def test_upload_reaches_avrdude_with_the_mega_bootloaders_part_programmer_and_ba
     timeouts = [line for line in out.splitlines() if "timeout communicating with programmer" in line]
     assert len(timeouts) == 1, out[-2000:]
     assert "[FAILED]" in out
+
+
+def test_the_network_trap_names_each_attempt_and_lets_none_through():
+    import urllib.error
+    import urllib.request
+
+    sys.path.insert(0, str(ROOT / "tools"))
+    from pio_trap import NetworkTrap
+
+    with NetworkTrap() as trap:
+        opener = urllib.request.build_opener(urllib.request.ProxyHandler({"http": trap.url}))
+        with pytest.raises((urllib.error.URLError, ConnectionError, OSError)):
+            opener.open("http://registry.example/v3/packages", timeout=5)
+    assert trap.attempts == ["GET http://registry.example/v3/packages HTTP/1.1"]
