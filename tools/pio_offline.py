@@ -31,23 +31,22 @@ ROOT = pathlib.Path(__file__).resolve().parent.parent
 STAMP = "kiwi-offline.json"
 
 
-def offline_env(core: pathlib.Path, trap: NetworkTrap | None = None) -> dict:
+def offline_env(core: pathlib.Path, trap: NetworkTrap) -> dict:
+    """The environment of pio: this core, libraries in it (not in .pio/), no telemetry, the trap."""
     env = dict(os.environ)
     env.update(PLATFORMIO_CORE_DIR=str(core), PLATFORMIO_LIBDEPS_DIR=str(core / "libdeps"),
-               PLATFORMIO_SETTING_ENABLE_TELEMETRY="no", PLATFORMIO_SETTING_CHECK_PLATFORMIO_INTERVAL="3650",
-               PLATFORMIO_DISABLE_UPGRADE_CHECK="true", PLATFORMIO_DISABLE_PROGRESSBAR="true",
-               PLATFORMIO_NO_ANSI="true")
-    if trap is not None:
-        for name in ("HTTP_PROXY", "HTTPS_PROXY", "ALL_PROXY"):
-            env[name] = env[name.lower()] = trap.url
-        env["NO_PROXY"] = env["no_proxy"] = ""
+               PLATFORMIO_SETTING_ENABLE_TELEMETRY="no", PLATFORMIO_DISABLE_UPGRADE_CHECK="true",
+               PLATFORMIO_DISABLE_PROGRESSBAR="true", PLATFORMIO_NO_ANSI="true")
+    for name in ("HTTP_PROXY", "HTTPS_PROXY", "ALL_PROXY"):
+        env[name] = env[name.lower()] = trap.url
+    env["NO_PROXY"] = env["no_proxy"] = ""
     return env
 
 
-def _pio(args, core, trap, check=True):
+def _pio(args, core, trap):
     done = subprocess.run([sys.executable, "-m", "platformio", *args], cwd=ROOT, env=offline_env(core, trap),
                           capture_output=True, text=True)
-    if check and done.returncode != 0:
+    if done.returncode != 0:
         tail = (done.stdout + done.stderr).strip().splitlines()
         raise SetupError(f"pio {' '.join(args)} failed: {tail[-1] if tail else 'no output'}")
     return done
@@ -132,8 +131,11 @@ def main(argv=None) -> int:
         print(f"pio_offline: PlatformIO core {core} {'made' if made else 'up to date'}", flush=True)
         code = 0
         if args.pio_args:
-            code = subprocess.run([sys.executable, "-m", "platformio", *args.pio_args], cwd=ROOT,
-                                  env=offline_env(core, trap)).returncode
+            try:
+                code = subprocess.run([sys.executable, "-m", "platformio", *args.pio_args], cwd=ROOT,
+                                      env=offline_env(core, trap)).returncode
+            except KeyboardInterrupt:
+                code = 130
     if trap.attempts:
         print(f"pio_offline: PlatformIO tried the network {len(trap.attempts)} times "
               f"(first: {trap.attempts[0]})", file=sys.stderr)
