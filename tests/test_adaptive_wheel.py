@@ -81,3 +81,22 @@ def test_the_controller_feeds_what_saturation_took_away_into_each_reference_mode
         clipped += [(w.r_prev, d) for w, d in zip(fapc.wheels, taken) if abs(d) > 1e-6]
     assert len(clipped) >= 10, "the stalled wheels' commands never clipped"
     assert all(d * r < 0 for r, d in clipped)
+
+
+@pytest.mark.parametrize("direction", [1.0, -1.0])
+def test_the_projection_holds_each_gain_estimate_within_its_bounds(direction):
+    """A wheel that answers far above (or below) any plausible model for 60 s of excitation: (18)
+    alone would carry b_hat past any bound; the projection keeps every rule's b_hat in
+    [b_min, b_max] (0.3 and 3 times the nominal b) and each a_hat in [-a_max, 0], and the bound
+    is where it ends up."""
+    wheel = AdaptiveWheel(NOMINAL, SETTINGS)
+    s = SETTINGS
+    for _ in range(4000):
+        wheel.v_m = 0.3
+        wheel.adapt(0.015, 0.3 + direction * 0.5, 0.5, 0.3)
+        for rule in wheel.rules:
+            assert s.b_min <= rule.b <= s.b_max and -s.a_max <= rule.a <= 0.0
+    moved = [rule.b for rule in wheel.rules if rule.b != pytest.approx(NOMINAL.b)]
+    assert moved, "the error drove no rule"
+    bound = s.b_max if direction > 0 else s.b_min
+    assert any(b == pytest.approx(bound) for b in moved), moved

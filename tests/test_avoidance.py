@@ -122,3 +122,17 @@ def test_a_wall_across_the_track_ends_in_a_safe_stop_with_its_reason(mapped):
     _outcome_is_safe(r)
     assert not r["arrived"] and r["clearance_cm"] >= 5.0
     assert ("mapped wall" if mapped else "blocked") in r["stopped"]
+
+
+@pytest.mark.parametrize("offset_m", [0.12, -0.12])
+def test_the_detour_passes_on_the_side_away_from_the_obstacles_offset(offset_m, tmp_path):
+    # An obstacle 12 cm to one side of the line is passed on the other: the short way round
+    # (docs/avoidance.md, the side rule). The robot's true position abeam the obstacle says which.
+    world = tmp_path / "offset.toml"
+    world.write_text(f'name = "offset"\ndescription = "one obstacle beside the line"\n[start]\nx_m = 0.0\ny_m = 0.0\nheading_deg = 0.0\n'
+                     f'[[circle]]\nx_m = 2.0\ny_m = {offset_m}\nradius_m = 0.15\n')
+    r = avoidance_run(world, 1, False, ROBOT, CFG)
+    _outcome_is_safe(r)
+    abeam = min(r["record"].rows, key=lambda row: abs(row["true_x_m"] - 2.0))
+    assert r["arrived"] and abeam["true_y_m"] * offset_m < 0, abeam["true_y_m"]
+    assert abs(abeam["true_y_m"] - offset_m) >= 0.15 + ROBOT.body.radius_m + 0.05

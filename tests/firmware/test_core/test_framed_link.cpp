@@ -101,6 +101,10 @@ TEST_CASE("stats count what happened, and the error flag clears once read") {
   REQUIRE(!frames.empty());
   CHECK((frames.back().payload[2] & kFlagLinkError) != 0);
   CHECK(f.targets_are(127, 127, 127));
+  // Refused, not executed: the targets are untouched (the Maestro packet would also send 255 as
+  // neutral) and the safety stop was not fed.
+  CHECK(f.io.targets()[0] == 127);
+  CHECK(f.io.holding());
 
   f.command(kStats, 2);
   f.run_until(16000);
