@@ -161,7 +161,8 @@ TEST_CASE("continuous random bytes: no packet moves a wheel more than one step b
   RawFixture f;
   uint32_t x = 12345;  // xorshift: a fixed, portable byte stream
   uint8_t before[3] = {127, 127, 127};
-  int moved = 0;
+  int moved = 0, beyond = 0, unread = 0;
+  // Counted, then checked once: 120 000 assertions drown a test runner's report (pio test).
   for (int i = 0; i < 30000; ++i) {  // 30 s of noise
     x ^= x << 13;
     x ^= x >> 17;
@@ -169,14 +170,19 @@ TEST_CASE("continuous random bytes: no packet moves a wheel more than one step b
     f.hal.send({static_cast<uint8_t>(x)});
     f.run(1000);  // 1 ms per byte, about 9600 baud
     uint8_t now[3];
-    REQUIRE(f.hal.last_targets(now));
+    if (!f.hal.last_targets(now)) {
+      ++unread;
+      continue;
+    }
     for (int w = 0; w < 3; ++w) {
       const int was = before[w] - 127, is = now[w] - 127;
       const int reach = (was > 0 ? was : -was) + KIWI_RAW_SLEW_STEP;
-      CHECK((is > 0 ? is : -is) <= (is == 0 || (is > 0) == (was > 0) ? reach : KIWI_RAW_SLEW_STEP));
+      if ((is > 0 ? is : -is) > (is == 0 || (is > 0) == (was > 0) ? reach : KIWI_RAW_SLEW_STEP)) ++beyond;
       if (now[w] != before[w]) ++moved;
       before[w] = now[w];
     }
   }
+  CHECK(unread == 0);
+  CHECK(beyond == 0);
   CHECK(moved > 100);  // the noise did form motion packets: the check above saw them
 }
