@@ -141,7 +141,14 @@ pio-clean:
 pytest: venv
 	$(VPY) -m pytest -q tests
 
-test: firmware-test firmware fil pio-test pytest
+# The mutation check (tools/mutate.py, docs/testing.md): make test runs the quick few, make mutate all.
+.PHONY: mutate mutate-quick
+mutate: deps venv
+	$(VPY) tools/mutate.py
+mutate-quick: deps venv
+	$(VPY) tools/mutate.py --quick
+
+test: firmware-test firmware fil pio-test pytest mutate-quick
 
 # The paper's two-obstacle experiment (Fig. 8) on the emulated robot, nominal and disturbed.
 demo: firmware venv
