@@ -13,11 +13,11 @@ ARDUINO_CORE := $(ARDUINO_AVR)/cores/arduino
 ARDUINO_VARIANT := $(ARDUINO_AVR)/variants/mega
 # Debian's arduino-core-avr 1.8.7, as the Arduino IDE defines it.
 ARDUINO_VERSION := 10807
-DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config gdb-avr doctest-dev gcc g++ make chromium
+DEBIAN_PACKAGES := gcc-avr avr-libc binutils-avr arduino-core-avr simavr libsimavr-dev libelf-dev pkg-config gdb-avr doctest-dev gcc g++ make chromium clang-14 libclang-rt-14-dev
 
 BUILD_ID := $(shell printf '%d' 0x$$(git rev-parse --short=8 HEAD 2>/dev/null || echo 0))
 
-.PHONY: all deps venv firmware firmware-test fil test pytest demo bench bench-fil clean
+.PHONY: all deps venv firmware firmware-test fil fuzz-build fuzz fuzz-test test pytest demo bench bench-fil clean
 
 all: firmware
 
@@ -111,12 +111,47 @@ $(FIL_BIN): $(FIL_SRCS) $(wildcard sim_device/fil/*.h)
 
 fil: deps $(FIL_BIN)
 
+# ---- Fuzzing: libFuzzer on the portable core, the codec against the C++ parser (docs/fuzzing.md) --
+
+# Debian's clang-14 (libclang-rt-14-dev has libFuzzer); one target per tests/fuzz/fuzz_*.cpp, each
+# built from the [env:native] sources and flags, as the native tests are.
+FUZZ_CXX := clang++-14
+FUZZ_SRC_DIR := tests/fuzz
+FUZZ_DIR := $(BUILD)/fuzz
+FUZZ_TARGETS := $(patsubst $(FUZZ_SRC_DIR)/fuzz_%.cpp,%,$(wildcard $(FUZZ_SRC_DIR)/fuzz_*.cpp))
+FUZZ_BINS := $(patsubst %,$(FUZZ_DIR)/fuzz_%,$(FUZZ_TARGETS))
+FUZZ_FLAGS := -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+FUZZ_HEADERS := $(wildcard firmware/include/*.h $(FUZZ_SRC_DIR)/*.h $(NATIVE_TEST_DIR)/test_core/*.h)
+# The firmware's parser as a shared library for the Python differential check (tests/codec_shim.py).
+FUZZ_SHIM := $(FUZZ_DIR)/libkiwi_parser.so
+# Seconds per target: make fuzz is the long run (make fuzz FUZZ_S=300), make test a short one.
+FUZZ_S ?= 60
+FUZZ_TEST_S ?= 10
+
+$(FUZZ_DIR)/fuzz_%: $(FUZZ_SRC_DIR)/fuzz_%.cpp $(NATIVE_SRCS) $(FUZZ_HEADERS) platformio.ini
+	@mkdir -p $(@D)
+	$(FUZZ_CXX) $(NATIVE_FLAGS) $(FUZZ_FLAGS) -Ifirmware/include -I$(NATIVE_TEST_DIR)/test_core -I$(FUZZ_SRC_DIR) $(NATIVE_SRCS) $< -o $@
+
+$(FUZZ_SHIM): $(FUZZ_SRC_DIR)/parser_shim.cpp $(NATIVE_SRCS) $(wildcard firmware/include/*.h) platformio.ini
+	@mkdir -p $(@D)
+	g++ $(NATIVE_FLAGS) -O2 -shared -fPIC -Ifirmware/include $(NATIVE_SRCS) $< -o $@
+
+fuzz-build: deps venv $(FUZZ_BINS) $(FUZZ_SHIM)
+	@$(VPY) tools/fuzz_seeds.py $(FUZZ_DIR)
+
+fuzz: fuzz-build
+	$(VPY) tools/fuzz_run.py --seconds $(FUZZ_S)
+
+# Replays tests/fuzz/regressions/, then fuzzes each target briefly; a finding fails the test.
+fuzz-test: fuzz-build
+	$(VPY) tools/fuzz_run.py --seconds $(FUZZ_TEST_S)
+
 # ---- Everything ------------------------------------------------------------------------------
 
 pytest: venv
 	$(VPY) -m pytest -q tests
 
-test: firmware-test firmware fil pytest
+test: firmware-test firmware fil fuzz-test pytest
 
 # The paper's two-obstacle experiment (Fig. 8) on the emulated robot, nominal and disturbed.
 demo: firmware venv
