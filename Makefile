@@ -127,6 +127,8 @@ FUZZ_SHIM := $(FUZZ_DIR)/libkiwi_parser.so
 # Seconds per target: make fuzz is the long run (make fuzz FUZZ_S=300), make test a short one.
 FUZZ_S ?= 60
 FUZZ_TEST_S ?= 10
+# More options of tools/fuzz_run.py, e.g. FUZZ_ARGS=--fresh (corpora from the seeds alone).
+FUZZ_ARGS ?=
 
 $(FUZZ_DIR)/fuzz_%: $(FUZZ_SRC_DIR)/fuzz_%.cpp $(NATIVE_SRCS) $(FUZZ_HEADERS) platformio.ini
 	@mkdir -p $(@D)
@@ -140,11 +142,11 @@ fuzz-build: deps venv $(FUZZ_BINS) $(FUZZ_SHIM)
 	@$(VPY) tools/fuzz_seeds.py $(FUZZ_DIR)
 
 fuzz: fuzz-build
-	$(VPY) tools/fuzz_run.py --seconds $(FUZZ_S)
+	$(VPY) tools/fuzz_run.py --seconds $(FUZZ_S) $(FUZZ_ARGS)
 
 # Replays tests/fuzz/regressions/, then fuzzes each target briefly; a finding fails the test.
 fuzz-test: fuzz-build
-	$(VPY) tools/fuzz_run.py --seconds $(FUZZ_TEST_S)
+	$(VPY) tools/fuzz_run.py --seconds $(FUZZ_TEST_S) $(FUZZ_ARGS)
 
 # ---- Everything ------------------------------------------------------------------------------
 
