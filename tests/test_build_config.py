@@ -82,3 +82,18 @@ def test_no_arduino_include_outside_the_hardware_layer():
         assert not re.search(r"\b(PORT[A-L]|DDR[A-L]|PIN[A-L])\b|\b(cli|sei)\(\)|\bSerial\d?\.", text), path
         checked += 1
     assert checked >= 15
+
+
+@pytest.mark.parametrize("target", ["build/fuzz/fuzz_frame_parser", "build/fuzz/libkiwi_parser.so"])
+def test_fuzz_targets_and_the_shim_build_from_the_native_env(target):
+    flags = subprocess.run(["python3", "tools/pio_env.py", "native", "build_flags"], cwd=ROOT, capture_output=True,
+                           text=True, check=True).stdout.split()
+    sources = subprocess.run(["python3", "tools/pio_env.py", "native", "--list"], cwd=ROOT, capture_output=True,
+                             text=True, check=True).stdout.split()
+    out = subprocess.run(["make", "-B", "-n", target], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    [line] = [line for line in out.splitlines() if line.startswith(("clang++-14", "g++"))]
+    words = shlex.split(line)
+    assert " ".join(flags) in " ".join(words)
+    assert all(src in words for src in sources)
+    if "fuzz_" in target:
+        assert "-fsanitize=fuzzer,address,undefined" in words
