@@ -1,6 +1,8 @@
 // libFuzzer target: the frame parser on both directions; accepted frames re-encode to their bytes, every byte is accounted for.
 //
 // Input: byte 0 bit 0 picks the direction (0 downlink, 1 uplink); the rest is the byte stream.
+// The other way round too: the stream's first byte read as a header (type, seq) and the bytes
+// after it as a payload, a frame valid on the direction encodes and parses back to itself.
 #include <stddef.h>
 #include <stdint.h>
 
@@ -29,11 +31,28 @@ static void check_alone(Direction dir, const uint8_t* bytes, uint8_t n, const Fr
   FUZZ_REQUIRE(again.counters().junk_bytes == 0 && again.pending() == 0);
 }
 
+// Encoder to parser: the frame the stream's first bytes describe, when its type is valid here.
+static void check_encoded(Direction dir, const uint8_t* stream, size_t n) {
+  if (n < 1) return;
+  Frame want;
+  want.type = stream[0] >> 4;
+  want.seq = stream[0] & 0x0F;
+  const int8_t len = payload_length(dir, want.type);
+  if (len < 0 || n < 1u + static_cast<size_t>(len)) return;
+  want.length = static_cast<uint8_t>(len);
+  std::memcpy(want.payload, stream + 1, want.length);
+  uint8_t encoded[kMaxFrame];
+  const uint8_t size = encode_frame(want.type, want.seq, want.payload, want.length, encoded);
+  FUZZ_REQUIRE(size == frame_length(want.type, want.length) && size <= kMaxFrame && encoded[0] == kSync);
+  check_alone(dir, encoded, size, want);
+}
+
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1 || size > 8192) return 0;  // 8192 keeps the 16-bit counters from wrapping
   const Direction dir = (data[0] & 1) ? kUplink : kDownlink;
   const uint8_t* stream = data + 1;
   const size_t n = size - 1;
+  check_encoded(dir, stream, n);
 
   FrameParser parser(dir);
   Frame frame;
