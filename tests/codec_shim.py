@@ -80,7 +80,9 @@ class CParser:
             self._lib.lib.kiwi_parser_free(handle)
 
     def feed(self, data: bytes) -> list[fr.Frame]:
-        cap = len(data) // 4 + 1  # the shortest frame is 4 bytes
+        # The shortest frame is 4 bytes, and frames still buffered from earlier chunks may come out
+        # with this one (a failed candidate releases what it hid), hence the room for a whole frame.
+        cap = (len(data) + fr.MAX_FRAME) // 4 + 1
         out = ctypes.create_string_buffer(cap * self._lib.record)
         n = self._lib.lib.kiwi_parser_feed(self._handle, data, len(data), out, cap)
         if n < 0:
@@ -117,19 +119,23 @@ def _py_counters(decoder: fr.FrameDecoder) -> tuple[int, int, int, int, int]:
 
 
 def check_stream(data: bytes, seed: int, decoder_class=fr.FrameDecoder) -> int:
-    """Both decoders on both directions over data in the chunks of seed; the frames compared.
+    """Both decoders on both directions over data in the chunks of seed; the frames compared."""
+    return check_pieces(chunks(data, seed), decoder_class, f"seed {seed}")
+
+
+def check_pieces(pieces: list[bytes], decoder_class=fr.FrameDecoder, name: str = "given chunks") -> int:
+    """Both decoders on both directions, fed these chunks in turn; the frames compared.
 
     Raises Disagreement naming the direction, the chunk and what differed.
     """
     compared = 0
-    pieces = chunks(data, seed)
     for direction in (fr.DOWNLINK, fr.UPLINK):
         py, cpp = decoder_class(direction), CParser(direction)
         at = 0
         for index, piece in enumerate(pieces):
             got_py, got_cpp = py.feed(piece), cpp.feed(piece)
             at += len(piece)
-            where = f"{direction}link, chunk {index} (bytes up to {at}), seed {seed}"
+            where = f"{direction}link, chunk {index} (bytes up to {at}), {name}"
             if [(f.type, f.seq, bytes(f.payload)) for f in got_py] != [(f.type, f.seq, f.payload) for f in got_cpp]:
                 raise Disagreement(f"frames differ on the {where}: python {got_py} c++ {got_cpp}")
             if _py_counters(py) != cpp.counters():

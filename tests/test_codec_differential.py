@@ -37,6 +37,15 @@ def test_the_vectors_parse_alike_in_any_chunks(name, direction, data, n_frames):
         assert compared >= n_frames
 
 
+def test_a_short_chunk_may_release_frames_buffered_before_it():
+    # A SONAR_ORDER candidate (8 bytes) hides a REPORT; the chunk that fails its CRC releases the
+    # REPORT and completes a STOP: two frames out of three bytes (make fuzz found the shim sized
+    # its output by the chunk alone: tests/fuzz/regressions/codec_diff/).
+    stream = bytes((fr.SYNC, 0x9A)) + fr.encode_frame(fr.Type.REPORT, 4) + fr.encode_frame(fr.Type.STOP, 1)
+    assert codec_shim.check_pieces([stream[:7], stream[7:]]) == 2
+    assert [f.type for f in codec_shim.CParser(fr.DOWNLINK).feed(stream)] == [fr.Type.REPORT, fr.Type.STOP]
+
+
 def _valid(direction):
     types = [t for t in range(16) if fr.payload_length(direction, t) is not None]
     return st.builds(lambda t, seq, payload: fr.encode_frame(t, seq, payload[:fr.payload_length(direction, t)]),
