@@ -11,7 +11,8 @@
 //   0xC0-0xFF  the clock advances ((op & 63) + 1) * 8 ms, then one loop pass (a stalled loop)
 // After every pass the Maestro shows exactly the model's targets (a valid SET, STOP, the 250 ms
 // stop, nothing else), its packets are well-formed, and every byte sent up is a whole frame whose
-// STATE carries the model's holding flag and acknowledged sequence.
+// STATE carries the model's holding flag and acknowledged sequence; in poll mode a STATE answers
+// each REPORT or SET_REPORT at once, and none comes unasked.
 #include <stddef.h>
 #include <stdint.h>
 
@@ -49,12 +50,16 @@ struct Harness {
     unread.insert(unread.end(), p, p + n);
   }
 
+  // The frames sent up in one pass. STATE: at most one periodic while streaming, and in poll mode
+  // one at once for a REPORT or SET_REPORT when there is room for it (docs/protocol.md).
   void check_uplink() {
     proto::Frame f;
+    unsigned states = 0;
     for (uint8_t b : hal.link_out) {
       uplink.push(b);
       while (uplink.take(f)) {
         if (f.type == proto::kState) {
+          ++states;
           const bool holding = (f.payload[2] & kFlagHolding) != 0;
           FUZZ_REQUIRE(holding == !model.armed);
           FUZZ_REQUIRE((f.payload[2] & 0x0F) == model.ack_seq);
@@ -67,6 +72,9 @@ struct Harness {
       }
     }
     FUZZ_REQUIRE(uplink.pending() == 0 && uplink.counters().junk_bytes == 0);
+    FUZZ_REQUIRE(states <= (model.period_ms != 0 ? 1u : 0u) + (model.state_requested ? 1u : 0u));
+    if (model.state_requested && hal.link_room >= 2 + proto::kStatePayload + 1) FUZZ_REQUIRE(states >= 1);
+    model.state_requested = false;
     hal.link_out.clear();
   }
 

@@ -62,6 +62,8 @@ struct LinkModel {
   bool armed = false;
   uint32_t last_feed_us = 0;
   uint8_t ack_seq = 0;
+  uint8_t period_ms = 15;  // docs/protocol.md: IDENTIFY's default telemetry period
+  bool state_requested = false;  // a REPORT or SET_REPORT in poll mode since the harness cleared it
   unsigned identify_requests = 0;
   unsigned stats_requests = 0;
 
@@ -87,6 +89,8 @@ struct LinkModel {
     if (type == 0x8 && p[0] != 0 && p[0] < kMinPeriodMs) return;
     if (type == 0x9 && !sonar_order_ok(p)) return;
     ack_seq = seq;
+    if ((type == 0x3 || type == 0x4) && period_ms == 0) state_requested = true;
+    if (type == 0x8) period_ms = p[0];
     if (type == 0x2 || type == 0x3) {
       for (int i = 0; i < 3; ++i) targets[i] = p[i];
       armed = true;
