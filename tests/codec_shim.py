@@ -58,6 +58,12 @@ class _Lib:
 _LIB: _Lib | None = None
 
 
+def load_fresh():
+    """Brings the shim up to date (make) and uses it from now on."""
+    global _LIB
+    _LIB = _Lib(build_shim())
+
+
 def _lib() -> _Lib:
     global _LIB
     if _LIB is None:

@@ -16,7 +16,7 @@ EXAMPLES = 1500
 
 @pytest.fixture(scope="module", autouse=True)
 def shim():
-    codec_shim._LIB = codec_shim._Lib(codec_shim.build_shim())  # built from the sources as they are now
+    codec_shim.load_fresh()  # built from the sources as they are now
 
 
 def _frames_vectors():
