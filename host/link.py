@@ -1,4 +1,4 @@
-"""The host's end of the serial link: pyserial port, identify handshake, unwrapped telemetry, statistics."""
+"""The host's end of the serial link: pyserial port, identify handshake, checked telemetry, statistics."""
 from __future__ import annotations
 
 import time
@@ -9,9 +9,7 @@ import serial
 
 from host.protocol import frames as fr
 from host.protocol import messages as msg
-
-TICK_S = msg.TIME_UNIT_US * 1e-6
-WRAP_S = msg.TIME_WRAP_TICKS * TICK_S
+from host.timeline import TICK_S, StateLimits, Timeline
 
 
 class LinkError(Exception):
@@ -38,54 +36,69 @@ class Sample:
 
 @dataclass
 class LinkStats:
+    timeline: Timeline  # lost, rejected and resynced STATE frames (host/timeline.py)
     bytes_in: int = 0
     bytes_out: int = 0
     frames_in: int = 0
     frames_out: int = 0
-    states: int = 0
-    lost_states: int = 0  # from MCU timestamps: STATE frames that never arrived
+    states: int = 0  # accepted STATE frames
     latencies_s: deque = field(default_factory=lambda: deque(maxlen=2000))
 
+    @property
+    def lost_states(self) -> int:
+        """From MCU timestamps: STATE frames that never arrived."""
+        return self.timeline.lost_states
+
+    @property
+    def rejected_states(self) -> int:
+        """CRC-valid STATE frames refused as implausible: they reached nothing."""
+        return sum(self.timeline.rejected.values())
+
     def summary(self, decoder: fr.FrameDecoder) -> dict:
-        c = decoder.counters
+        c, rejected = decoder.counters, self.timeline.rejected
         lat = sorted(self.latencies_s)
         pick = (lambda q: round(lat[min(len(lat) - 1, int(q * len(lat)))] * 1000, 2)) if lat else (lambda q: None)
+        resync = dict(last_resync=self.timeline.last_resync) if self.timeline.resyncs else {}
         return dict(bytes_in=self.bytes_in, bytes_out=self.bytes_out, frames_in=self.frames_in,
                     frames_out=self.frames_out, states=self.states, lost_states=self.lost_states,
-                    lost_frames_by_seq=c.lost_frames, crc_errors=c.crc_errors, bad_headers=c.bad_headers,
-                    junk_bytes=c.junk_bytes, ack_latency_ms_p50=pick(0.5), ack_latency_ms_p95=pick(0.95))
+                    rejected_states=self.rejected_states,
+                    **{f"rejected_by_{reason}": rejected[reason] for reason in ("time", "counts", "ack")},
+                    resyncs=self.timeline.resyncs, **resync, lost_frames_by_seq=c.lost_frames, crc_errors=c.crc_errors,
+                    bad_headers=c.bad_headers, junk_bytes=c.junk_bytes, ack_latency_ms_p50=pick(0.5),
+                    ack_latency_ms_p95=pick(0.95))
 
 
 class Link:
     """Owns a pyserial-like port. In lockstep emulation the port carries a virtual clock
     (`port.clock`), and every timeout here runs on it; otherwise on time.monotonic."""
 
-    def __init__(self, port, name: str | None = None):
+    def __init__(self, port, name: str | None = None, robot=None):
+        """robot: the description whose wheels' top speed bounds the encoder steps (default config/robot.toml)."""
         self.port = port
         self.name = name or getattr(port, "name", None) or getattr(port, "port", "?")
         self.clock = getattr(port, "clock", time.monotonic)
         self.decoder = fr.FrameDecoder(fr.UPLINK)
-        self.stats = LinkStats()
+        if robot is None:
+            from host.robot import load_robot
+
+            robot = load_robot()
+        self.timeline = Timeline(StateLimits.for_robot(robot, robot.link.telemetry_period_s))
+        self.stats = LinkStats(self.timeline)
         self.identify: msg.Identify | None = None
         self._seq = 1  # the MCU acknowledges 0 before any command: start elsewhere to see the change
         self._sent_at: dict[int, float] = {}
         self._last_ack: int | None = None
-        self._ticks_total: int | None = None
-        self._last_ticks = 0
-        self._last_host = 0.0
-        self._counts: list[int] | None = None
-        self._raw_counts = (0, 0, 0)
+        self._unacked: list[int] = []  # sequence numbers sent and not yet echoed, oldest first
         self._sonar_counter: int | None = None
         self._pending: deque = deque(maxlen=512)  # events not yet asked for
-        self._period_s = 0.015
 
     @classmethod
-    def open(cls, url: str, baud: int = 9600) -> Link:
+    def open(cls, url: str, baud: int = 9600, robot=None) -> Link:
         try:
             port = serial.serial_for_url(url, baudrate=baud, timeout=0.05, write_timeout=1.0)
         except (serial.SerialException, ValueError, OSError) as exc:
             raise LinkError(f"cannot open port {url}: {exc}") from None
-        return cls(port, url)
+        return cls(port, url, robot)
 
     def close(self) -> None:
         try:
@@ -102,6 +115,9 @@ class Link:
         except (serial.SerialException, OSError) as exc:
             raise LinkError(f"write to {self.name} failed: {exc}") from None
         self._sent_at[seq] = self.clock()
+        if seq in self._unacked:
+            self._unacked.remove(seq)
+        self._unacked.append(seq)
         self.stats.bytes_out += len(frame_bytes)
         self.stats.frames_out += 1
         return seq
@@ -116,7 +132,9 @@ class Link:
         return self._write(msg.encode_stats(self._seq))
 
     def set_period(self, period_ms: int) -> int:
-        return self._write(msg.encode_set_period(self._seq, period_ms))
+        seq = self._write(msg.encode_set_period(self._seq, period_ms))
+        self.timeline.set_period(period_ms / 1000.0 if period_ms else None)
+        return seq
 
     def set_sonar_order(self, order) -> int:
         return self._write(msg.encode_sonar_order(self._seq, order))
@@ -137,43 +155,43 @@ class Link:
         for frame in self.decoder.feed(data):
             self.stats.frames_in += 1
             try:
-                events.append(self._event(frame, now))
+                event = self._event(frame, now)
             except ValueError:
                 continue
+            if event is not None:
+                events.append(event)
         return events
 
     def _event(self, frame: fr.Frame, now: float):
         if frame.type == fr.Type.IDENTIFY:
             self.identify = msg.Identify.from_payload(frame.payload)
-            if self.identify.telemetry_period_ms:
-                self._period_s = self.identify.telemetry_period_ms / 1000.0
+            period_ms = self.identify.telemetry_period_ms
+            if self.timeline.limits.period_s != (period_ms / 1000.0 if period_ms else None):
+                self.timeline.set_period(period_ms / 1000.0 if period_ms else None)
             return self.identify
         if frame.type == fr.Type.STATS:
             return msg.decode_stats(frame.payload)
         return self._sample(msg.State.from_payload(frame.payload), now)
 
-    def _sample(self, state: msg.State, now: float) -> Sample:
-        if self._ticks_total is None:
-            self._ticks_total = state.time_ticks
-            self._counts = list(state.encoder_counts)
-        else:
-            delta = (state.time_ticks - self._last_ticks) & 0xFFFF
-            wraps = max(0, round((now - self._last_host - delta * TICK_S) / WRAP_S))
-            step_ticks = delta + wraps * msg.TIME_WRAP_TICKS
-            self._ticks_total += step_ticks
-            missed = round(step_ticks * TICK_S / self._period_s) - 1
-            self.stats.lost_states += max(0, missed)
-            for i, raw in enumerate(state.encoder_counts):
-                self._counts[i] += ((raw - self._raw_counts[i] + 0x8000) & 0xFFFF) - 0x8000
-        self._last_ticks, self._last_host, self._raw_counts = state.time_ticks, now, state.encoder_counts
+    def _ack_plausible(self, ack: int) -> bool:
+        """The MCU echoes the last command it applied: the one echoed before, or one sent since."""
+        return self._last_ack is None or ack == self._last_ack or ack in self._unacked
+
+    def _sample(self, state: msg.State, now: float) -> Sample | None:
+        """The frame as a Sample, or None when the timeline rejects it (then it touches nothing)."""
+        point = self.timeline.accept(state, now, self._ack_plausible(state.ack_seq))
+        if point is None:
+            return None
         self.stats.states += 1
+        if state.ack_seq in self._unacked:
+            del self._unacked[:self._unacked.index(state.ack_seq) + 1]
         if self._last_ack is not None and state.ack_seq != self._last_ack and state.ack_seq in self._sent_at:
             self.stats.latencies_s.append(now - self._sent_at.pop(state.ack_seq))
         self._last_ack = state.ack_seq
         new_sonar = state.sonar.sensor is not None and state.sonar.counter != self._sonar_counter
         self._sonar_counter = state.sonar.counter
         cm = state.sonar.distance_cm
-        return Sample(self._ticks_total * TICK_S, now, tuple(self._counts), state.ack_seq, state.flags,
+        return Sample(point.ticks * TICK_S, now, point.counts, state.ack_seq, state.flags,
                       state.sonar.sensor, None if cm is None else cm / 100.0, new_sonar)
 
     def wait_for(self, kind, timeout_s: float):
@@ -218,3 +236,8 @@ class Link:
 
     def summary(self) -> dict:
         return self.stats.summary(self.decoder)
+
+    @property
+    def last_resync(self) -> str | None:
+        """What the last resync of the STATE timeline took up, None if there was none."""
+        return self.timeline.last_resync

@@ -41,14 +41,17 @@ def test_samples_are_mcu_timed_and_unwrapped_across_the_4_s_wrap():
 def test_encoder_counts_unwrap_past_16_bits():
     link = Link.open("emu://empty?seed=1")
     state_frames = []
-    for i, raw in enumerate((32000, 32767, -32768, -32000, -100, 200)):
+    # Three counts a period (the wheels' top speed is 3.4) across the 16-bit boundary both ways.
+    true_counts = [32760 + 3 * i for i in range(6)]
+    for i, count in enumerate(true_counts):
+        raw = ((count + 0x8000) & 0xFFFF) - 0x8000
         payload = msg.State(i * 235, 0, 0, (raw, -raw, 0), msg.SonarReading(None, None, False, 0)).to_payload()
         state_frames.append(fr.encode_frame(fr.Type.STATE, i, payload))
     link.port = _Replay(b"".join(state_frames))
     link.clock = link.port.clock
     counts = [link.next_sample(0.1).counts for _ in range(6)]
-    assert [c[0] for c in counts] == [32000, 32767, 32768, 33536, 65436, 65736]
-    assert [c[1] for c in counts] == [-32000, -32767, -32768, -33536, -65436, -65736]
+    assert [c[0] for c in counts] == true_counts
+    assert [c[1] for c in counts] == [-c for c in true_counts]
 
 
 class _Replay:

@@ -39,7 +39,7 @@ def open_link(port: str, robot, baud: int | None = None, timeout_s: float = 1.0)
     from host.link import Link
 
     sim_device.register()
-    link = Link.open(port, baud if baud is not None else robot.link.baud)
+    link = Link.open(port, baud if baud is not None else robot.link.baud, robot)
     try:
         link.connect(timeout_s=timeout_s)
     except BaseException:
