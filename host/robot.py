@@ -111,6 +111,7 @@ class Limits:
     max_speed_m_s: float = _spec("float", 0.01, 10.0, "m/s")
     max_accel_m_s2: float = _spec("float", 0.01, 100.0, "m/s^2")
     max_yaw_rate_rad_s: float = _spec("float", 0.01, 100.0, "rad/s")
+    max_track_length_m: float = _spec("float", 0.1, 1e6, "m")
 
 
 @dataclass(frozen=True)

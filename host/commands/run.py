@@ -159,8 +159,8 @@ def _known_map_track(args, robot, speed, room):
             world = load_world(scenario_path(name))
         except (WorldError, OSError):
             world = None  # the link names a bad world when it opens
-    trajectory = as_trajectory(args.trajectory or "line", speed, robot)
     start = world if world is not None else room
+    trajectory = as_trajectory(args.trajectory or "line", speed, robot, start)
     known = room if room is not None else world
     if known is None:
         return None

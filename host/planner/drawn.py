@@ -5,7 +5,10 @@ their scale in a `# scale_m_per_px = 0.01` comment line or a scale_m_per_px colu
 {"points": [[x, y], ...], "units": "px" | "m", "scale_m_per_px": 0.01}. The points are
 resampled every 2 cm along the stroke, smoothed (a finger's jitter is not a path), and
 time-parameterised within the robot's speed and acceleration limits; the trajectory starts
-at the first point, which is placed where the robot stands.
+at the first point, which is placed where the robot stands. A stroke longer than the robot's
+reach (`limits.max_track_length_m`), or in a world with bounds one that reaches farther from its
+start than the world's diagonal, is refused before it is resampled: resampling allocates a
+point every 2 cm, so a coordinate of 1e300 would never end.
 """
 from __future__ import annotations
 
@@ -101,7 +104,31 @@ def smooth(points, passes: int = SMOOTH_PASSES):
     return points
 
 
-def load_drawn(path, robot, speed_m_s: float | None = None):
+def _check_reach(path, points, robot, world) -> float:
+    """The stroke's length, after refusing one beyond the robot's or the world's reach (one pass,
+    nothing allocated: overflowing steps are infinite and so beyond any reach)."""
+    limit = robot.limits.max_track_length_m
+    length = 0.0
+    for i, (a, b) in enumerate(zip(points, points[1:])):
+        length += math.dist(a, b)
+        if not length <= limit:  # also NaN
+            raise TrajectoryError(f"{path}: the stroke runs beyond the robot's reach: {length:.4g} m by point {i + 2}, "
+                                  f"over limits.max_track_length_m = {limit:g} m of the robot description")
+    bounds = getattr(world, "bounds", None)
+    if bounds is not None:
+        size_m = math.hypot(bounds.x_max_m - bounds.x_min_m, bounds.y_max_m - bounds.y_min_m)
+        x0, y0 = points[0]
+        farthest = max(math.hypot(x - x0, y - y0) for x, y in points)
+        if farthest > size_m:
+            raise TrajectoryError(
+                f"{path}: the stroke reaches {farthest:.1f} m from its start, beyond the world {world.name} "
+                f"({bounds.x_max_m - bounds.x_min_m:g} m x {bounds.y_max_m - bounds.y_min_m:g} m, "
+                f"{size_m:.1f} m corner to corner)")
+    return length
+
+
+def load_drawn(path, robot, speed_m_s: float | None = None, world=None):
+    """The drawn stroke at path as a trajectory; world (optional): the world it will run in."""
     path = Path(path)
     if not path.exists():
         raise TrajectoryError(f"{path}: no such trajectory file (or built-in name: line, ellipse, figure8)")
@@ -126,7 +153,7 @@ def load_drawn(path, robot, speed_m_s: float | None = None):
     speed = robot.limits.max_speed_m_s if speed_m_s is None else speed_m_s
     if not 0 < speed <= robot.limits.max_speed_m_s:
         raise TrajectoryError(f"{path}: speed {speed:g} m/s is beyond the robot's limit {robot.limits.max_speed_m_s:g} m/s")
-    length = sum(math.dist(a, b) for a, b in zip(points, points[1:]))
+    length = _check_reach(path, points, robot, world)
     if length < 2 * RESAMPLE_M:
         raise TrajectoryError(f"{path}: the stroke is only {100 * length:.1f} cm long")
     return from_path(path.stem, smooth(resample(points, RESAMPLE_M)), speed, robot.limits.max_accel_m_s2 / 2)

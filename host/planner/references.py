@@ -12,8 +12,9 @@ def run_accel_m_s2(robot) -> float:
     return robot.limits.max_accel_m_s2 / 2
 
 
-def load_reference(name: str, speed_m_s: float, robot):
-    """The trajectory `name` at `speed_m_s` (TrajectoryError, one line, for a bad file)."""
+def load_reference(name: str, speed_m_s: float, robot, world=None):
+    """The trajectory `name` at `speed_m_s` (TrajectoryError, one line, for a bad file); a drawn
+    file must fit the world it will run in, when one is given."""
     accel = run_accel_m_s2(robot)
     if name == "line":
         return tr.line(2.0, speed_m_s, accel)
@@ -21,9 +22,9 @@ def load_reference(name: str, speed_m_s: float, robot):
         return tr.ellipse(1.0, 0.6, speed_m_s, accel, center=(-1.0, 0.0))
     if name == "figure8":
         return tr.figure_eight(1.0, speed_m_s, accel)
-    return load_drawn(name, robot, speed_m_s)
+    return load_drawn(name, robot, speed_m_s, world)
 
 
-def as_trajectory(reference, speed_m_s: float, robot):
+def as_trajectory(reference, speed_m_s: float, robot, world=None):
     """A trajectory as it is, or a name loaded at speed_m_s."""
-    return load_reference(reference, speed_m_s, robot) if isinstance(reference, str) else reference
+    return load_reference(reference, speed_m_s, robot, world) if isinstance(reference, str) else reference

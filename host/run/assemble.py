@@ -84,7 +84,7 @@ def run(spec: RunSpec) -> RunOutcome:
                 controller = make_controller(controller, spec.robot, spec.cfg, spec.pdc_gains)
             except ValueError as exc:
                 raise RunError(str(exc)) from None
-        reference = as_trajectory(spec.reference, spec.speed_m_s, spec.robot)
+        reference = as_trajectory(spec.reference, spec.speed_m_s, spec.robot, spec.room)
         factory, origin = avoidance_factory(spec), None
     link = None
     try:
