@@ -40,11 +40,16 @@ def main(argv=None) -> int:
             LmiInfeasible) as exc:
         sys.stderr.write(f"kiwi {args.command}: {exc}\n")
         return 2
+    except BrokenPipeError:
+        return 1
+    except OSError as exc:
+        # The net under every file and socket a command opens: the name and the reason, on one line.
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"kiwi {args.command}: {where}{exc.strerror or exc}\n")
+        return 2
     except KeyboardInterrupt:
         sys.stderr.write(f"kiwi {args.command}: interrupted\n")
         return 130
-    except BrokenPipeError:
-        return 1
 
 
 if __name__ == "__main__":

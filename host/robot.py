@@ -291,16 +291,10 @@ def _display_name(path: pathlib.Path) -> str:
 
 def load_robot(path: str | os.PathLike | None = None) -> Robot:
     """Load and validate the robot description (default: the repository's config/robot.toml)."""
+    from host.textfile import parse_toml, read_text
+
     path = pathlib.Path(path) if path is not None else DEFAULT_PATH
     name = _display_name(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RobotConfigError(f"{name}: no such file") from None
-    except (OSError, UnicodeDecodeError) as error:
-        raise RobotConfigError(f"{name}: cannot read: {' '.join(str(error).split())}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise RobotConfigError(f"{name}: invalid TOML: {_syntax_error_text(error, text)}") from None
+    text = read_text(path, name, RobotConfigError)
+    data = parse_toml(text, name, RobotConfigError, lambda error: _syntax_error_text(error, text))
     return robot_from_dict(data, source=name)

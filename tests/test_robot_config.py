@@ -147,12 +147,12 @@ def test_a_table_that_is_not_a_table_is_named():
 
 def test_a_toml_syntax_error_is_one_line_with_its_position(tmp_path):
     message = _error(_write(tmp_path, _edited("mass_kg = 12.0", "mass_kg = = 12.0")))
-    assert "invalid TOML" in message and "line 5" in message, message
+    assert "not valid TOML" in message and "line 5" in message, message
 
 
 def test_a_duplicate_key_is_a_toml_error(tmp_path):
     message = _error(_write(tmp_path, _edited("mass_kg = 12.0", "mass_kg = 12.0\nmass_kg = 13.0")))
-    assert "invalid TOML" in message and "mass_kg" in message, message
+    assert "not valid TOML" in message and "mass_kg" in message, message
 
 
 def test_a_missing_file_is_one_line(tmp_path):
@@ -163,7 +163,7 @@ def test_a_missing_file_is_one_line(tmp_path):
 def test_a_directory_is_not_a_file(tmp_path):
     directory = tmp_path / "robot.toml"
     directory.mkdir()
-    assert "cannot read" in _error(directory)
+    assert "is a directory" in _error(directory)
 
 
 def test_a_string_value_with_a_newline_stays_on_one_line(tmp_path):

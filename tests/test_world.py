@@ -64,7 +64,7 @@ def test_scenario_path_resolves_bare_names_and_refuses_unknown_ones():
 
 
 def test_missing_file_and_bad_toml(tmp_path):
-    with pytest.raises(WorldError, match=r"nothing\.toml: file not found$"):
+    with pytest.raises(WorldError, match=r"nothing\.toml: no such file$"):
         load_world(tmp_path / "nothing.toml")
     assert _error(tmp_path, "name = \n").startswith("not valid TOML: ")
 

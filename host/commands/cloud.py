@@ -4,11 +4,11 @@ from __future__ import annotations
 import os
 import re
 import sys
-import tomllib
 from pathlib import Path
 
 from host.commands import CliError
 from host.commands.common import finite
+from host.textfile import load_toml
 
 
 def add_parser(subparsers):
@@ -50,10 +50,7 @@ def _preload(specs: list[str]) -> tuple[tuple[str, dict], ...]:
         map_id = map_id or Path(world).stem
         if not re.fullmatch(r"[A-Za-z0-9_-]{1,64}", map_id):
             raise CliError(f"--map {spec}: the map id {map_id!r} must be 1-64 letters, digits, '_' or '-'")
-        try:
-            maps.append((map_id, tomllib.loads(path.read_text(encoding="utf-8"))))
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise CliError(f"--map {spec}: cannot read {path}: {exc}") from None
+        maps.append((map_id, load_toml(path, f"--map {spec}: {path}", CliError)))
     return tuple(maps)
 
 

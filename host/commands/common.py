@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import sys
+from pathlib import Path
 
 from host.commands import CliError
 
@@ -34,6 +35,31 @@ def finite(option: str, value: float, low: float, high: float, unit: str = "") -
     if not math.isfinite(value) or not low <= value <= high:
         raise CliError(f"{option} = {value:g}{' ' + unit if unit else ''} must be within {low:g}-{high:g}")
     return value
+
+
+def output_folder(option: str, path) -> Path:
+    """The folder an option names for output, made now (with its parents) so that a run's results
+    always have somewhere to go: one line if it cannot be."""
+    folder = Path(path)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise CliError(f"{option} {path}: is a file, not a folder") from None
+    except OSError as exc:
+        raise CliError(f"{option} {path}: cannot make the folder: {exc.strerror or exc}") from None
+    return folder
+
+
+def output_file(option: str, path, suffix: str | None = None) -> Path:
+    """A file an option names for output, checked before anything runs: its suffix, not a
+    directory, its folder made (as a log's is)."""
+    target = Path(path)
+    if suffix is not None and target.suffix.lower() != suffix:
+        raise CliError(f"{option} {path} must end in {suffix}")
+    if target.is_dir():
+        raise CliError(f"{option} {path}: is a directory, not a file")
+    output_folder(option, target.parent)
+    return target
 
 
 def check_link_options(args, robot) -> None:

@@ -4,10 +4,9 @@ from __future__ import annotations
 import json
 import math
 import urllib.parse
-from pathlib import Path
 
 from host.commands import CliError
-from host.commands.common import finite, load_world_option
+from host.commands.common import finite, load_world_option, output_folder
 from host.commands.outcome import finish
 from host.eval.avoidance_runs import CRUISE_M_S
 from host.eval.run_report import rows_at_rejoins
@@ -69,6 +68,7 @@ def run(args) -> int:
     world = load_world_option("--world", world_name)
     if args.room and not world.segments:
         raise CliError(f"--room: {world.source} has no walls to localize against")
+    out = output_folder("--out", args.out)
     options = {"seed": args.seed, **DISTURBANCES[args.disturbance].options}
     accel = robot.limits.max_accel_m_s2
     if args.trajectory is None:
@@ -94,8 +94,6 @@ def run(args) -> int:
                   trajectory=name, report=report)
     if record.localizer is not None:
         result["localization"] = record.localizer.summary()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     (out / "demo.json").write_text(json.dumps(dict(result=result, rows=record.rows,
                                                    events=[e.__dict__ for e in planner.events]), default=str))
     from host.plot import plot_run

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 
 from host.commands import CliError
-from host.commands.common import Progress, add_port_options, finite, open_link
+from host.commands.common import Progress, add_port_options, finite, open_link, output_file
 from host.kinematics import Kinematics, Odometry
 from host.link import LinkError
 from host.robot import load_robot
@@ -65,8 +65,8 @@ def run(args) -> int:
         log = RunLog(args.log)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-    if args.plot and not args.plot.lower().endswith(".png"):
-        raise CliError(f"--plot {args.plot} must end in .png")
+    if args.plot:
+        output_file("--plot", args.plot, ".png")
     link = open_link(args, robot)
     emulator = getattr(link.port, "emulator", None)
     start = emulator.plant.pose if emulator else (0.0, 0.0, 0.0)
@@ -80,8 +80,11 @@ def run(args) -> int:
     if args.plot:
         from host.plot import plot_paths
 
-        plot_paths(args.plot, result.pop("paths"), "kiwi drive (open loop)",
-                   emulator.world if emulator else None, robot.body.radius_m)
+        try:
+            plot_paths(args.plot, result.pop("paths"), "kiwi drive (open loop)",
+                       emulator.world if emulator else None, robot.body.radius_m)
+        except ValueError as exc:
+            raise CliError(str(exc)) from None
     else:
         result.pop("paths")
     _report(result, args.json)

@@ -5,7 +5,7 @@ import json
 import sys
 
 from host.commands import CliError
-from host.commands.common import finite
+from host.commands.common import finite, output_file
 
 
 def add_parser(subparsers):
@@ -43,6 +43,9 @@ def build_emulator(args):
     from sim_device.channel import ChannelParams
     from sim_device.emulator import Emulator, EmulatorConfig
 
+    for option, port in (("--tcp", args.tcp), ("--gdb", args.gdb)):
+        if port is not None:
+            finite(option, port, 0, 65535)
     finite("--latency-ms", args.latency_ms, 0, 5000, "ms")
     finite("--jitter-ms", args.jitter_ms, 0, 1000, "ms")
     finite("--loss", args.loss, 0, 0.99)
@@ -67,14 +70,21 @@ def build_emulator(args):
 def run(args) -> int:
     from sim_device.serve import PtyEndpoint, TcpEndpoint, serve
 
-    emulator = build_emulator(args)
     if args.duration is not None:
         finite("--for", args.duration, 0, 1e7, "s")
+    if args.truth_log:
+        output_file("--truth-log", args.truth_log)
+    emulator = build_emulator(args)
     try:
         endpoint = TcpEndpoint(args.tcp) if args.tcp is not None else PtyEndpoint()
     except OSError as exc:
         raise CliError(f"cannot serve: {exc.strerror or exc}") from None
-    truth = open(args.truth_log, "w") if args.truth_log else None
+    try:
+        truth = open(args.truth_log, "w") if args.truth_log else None
+    except OSError as exc:
+        endpoint.close()
+        emulator.close()
+        raise CliError(f"--truth-log {args.truth_log}: cannot write: {exc.strerror or exc}") from None
     next_truth = [0.0]
 
     def record(emu):

@@ -3,10 +3,9 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 from host.commands import CliError
-from host.commands.common import load_world_option
+from host.commands.common import load_world_option, output_folder
 
 MAX_SEED = 2**31 - 1  # the emulator's seed is any non-negative int; kept within what every RNG takes
 
@@ -88,8 +87,7 @@ def run(args) -> int:
     gains = synthesize(robot, cfg)[0] if "pdc" in controllers else None  # the LMIs once, not per run
     jobs = [(c, s, d, seed, args.robot, args.controller_config, gains, world, seed == seeds[0])
             for s in scenarios for d in disturbances for c in controllers for seed in seeds]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_folder("--out", args.out)
     results, records = [], {}
     with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
         for i, (metrics, record) in enumerate(pool.imap(_job, jobs), 1):

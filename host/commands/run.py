@@ -7,7 +7,8 @@ import sys
 import urllib.parse
 
 from host.commands import CliError
-from host.commands.common import Progress, add_port_options, check_link_options, finite, load_world_option
+from host.commands.common import (Progress, add_port_options, check_link_options, finite, load_world_option,
+                                  output_file)
 from host.commands.outcome import finish, report_lines, warn_blocked
 from host.run.spec import CLOUD_WAIT_RANGE_S, MIN_SPEED_M_S, within
 
@@ -73,8 +74,8 @@ def run(args) -> int:
     if not within(speed, (MIN_SPEED_M_S, robot.limits.max_speed_m_s)):
         raise CliError(f"--speed {speed:g} m/s must be within {MIN_SPEED_M_S:g}-{robot.limits.max_speed_m_s:g} m/s "
                        "(limits.max_speed_m_s)")
-    if args.plot and not args.plot.lower().endswith(".png"):
-        raise CliError(f"--plot {args.plot} must end in .png")
+    if args.plot:
+        output_file("--plot", args.plot, ".png")
     cloud = None
     if args.cloud:
         finite("--cloud-wait-s", args.cloud_wait_s, *CLOUD_WAIT_RANGE_S, "s")

@@ -4,9 +4,9 @@ from __future__ import annotations
 import os
 import sys
 import time
-from pathlib import Path
 
 from host.commands import CliError
+from host.commands.common import output_folder
 
 
 def add_parser(subparsers):
@@ -32,14 +32,10 @@ def run(args) -> int:
 
     if args.scheduler is not None and not args.scheduler.startswith(("tcp://", "tls://", "inproc://")):
         raise CliError(f"--scheduler {args.scheduler}: expected tcp://HOST:PORT")
-    workers = args.workers or os.cpu_count() or 1
+    workers = args.workers if args.workers is not None else os.cpu_count() or 1
     if not 1 <= workers <= 256:
         raise CliError(f"--workers = {workers} must be within 1-256")
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CliError(f"--out {out}: cannot create: {exc.strerror}") from None
+    out = output_folder("--out", args.out)
     spec = SweepSpec.quick() if args.quick else SweepSpec()
     t0 = time.monotonic()
     cluster = None

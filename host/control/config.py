@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import math
 import pathlib
-import tomllib
 from dataclasses import dataclass
 
 from host.localization import config as localization_config
@@ -122,11 +121,7 @@ def config_from_dict(data: dict, source: str = "<dict>") -> ControllerConfig:
 
 
 def load_controller_config(path=None) -> ControllerConfig:
+    from host.textfile import load_toml
+
     path = pathlib.Path(path) if path else DEFAULT_PATH
-    try:
-        data = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise ControllerConfigError(f"cannot read {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ControllerConfigError(f"{path}: {exc}".splitlines()[0]) from None
-    return config_from_dict(data, str(path))
+    return config_from_dict(load_toml(path, str(path), ControllerConfigError), str(path))

@@ -13,11 +13,11 @@ point every 2 cm, so a coordinate of 1e300 would never end.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 
 from host.planner.trajectory import TrajectoryError, from_path
+from host.textfile import parse_json, read_text
 
 RESAMPLE_M = 0.02
 MIN_POINTS = 3
@@ -26,7 +26,7 @@ SMOOTH_PASSES = 3
 
 
 def _read_csv(path: Path):
-    text = path.read_text()
+    text = read_text(path, str(path), TrajectoryError)
     scale = None
     lines = []
     for line in text.splitlines():
@@ -52,10 +52,7 @@ def _read_csv(path: Path):
 
 
 def _read_json(path: Path):
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise TrajectoryError(f"{path}: not JSON ({exc.msg} at line {exc.lineno})") from None
+    data = parse_json(read_text(path, str(path), TrajectoryError), str(path), TrajectoryError)
     if not isinstance(data, dict) or not isinstance(data.get("points"), list):
         raise TrajectoryError(f'{path}: expected {{"points": [[x, y], ...], "units": "m" or "px"}}')
     units = data.get("units", "m")

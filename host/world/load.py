@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -174,19 +173,11 @@ def _display(path: Path) -> str:
 
 def load_world(path: str | Path) -> World:
     """Load and validate a world file; every problem raises a one-line WorldError."""
+    from host.textfile import load_toml
+
     path = Path(path)
     source = _display(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise WorldError(f"{source}: file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise WorldError(f"{source}: cannot be read ({exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise WorldError(f"{source}: not valid TOML: {exc}") from None
-    return world_from_dict(data, source)
+    return world_from_dict(load_toml(path, source, WorldError), source)
 
 
 def scenario_names() -> list[str]:

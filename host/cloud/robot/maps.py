@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import re
-import tomllib
 import urllib.parse
 from pathlib import Path
 
@@ -22,10 +21,9 @@ class Unreachable(MapError):
 
 
 def local_world(world: str) -> dict:
-    try:
-        return tomllib.loads(world_file(world).read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise MapError(f"cannot read the world {world}: {exc}") from None
+    from host.textfile import load_toml
+
+    return load_toml(world_file(world), f"the world {world}", MapError)
 
 
 def world_file(spec: str) -> Path:
