@@ -90,8 +90,10 @@ def test_a_stop_stands_when_no_repaired_route_exists(service, tmp_path):
 
 
 def test_with_the_cloud_dead_the_robot_takes_the_straight_line_and_avoids():
+    """As asked for with --cloud-fallback (without it nothing is driven: tests/test_cloud_unreachable.py)."""
     dead = f"http://127.0.0.1:{free_port()}"
-    out = run_json("--port", "emu://two_obstacles", "--cloud", dead, "--cloud-wait-s", "1", "--no-pace")
+    out = run_json("--port", "emu://two_obstacles", "--cloud", dead, "--cloud-fallback", "--cloud-wait-s", "1",
+                   "--no-pace")
     cloud = out["cloud"]
     assert cloud["map_source"].startswith("local world") and cloud["route_source"].startswith("fallback")
     assert cloud["detours"] == 2 and out["collisions"] == 0 and out["arrival_s"] is not None

@@ -118,8 +118,10 @@ def route_run(label: str, latency_ms: float | None, map_spec: str, kill_at_x: fl
         service = ServiceProcess("--inject-latency-ms", str(latency_ms)).start() if latency_ms is not None else None
         url = service.url if service else f"http://127.0.0.1:{free_port()}"
         try:
+            # No service at all: the straight line is what this row measures, so it is asked for.
+            fallback = [] if service else ["--cloud-fallback"]
             run = subprocess.Popen([*KIWI, "run", "--port", f"socket://127.0.0.1:{port}", "--cloud", url, "--map",
-                                    map_spec, "--speed", "0.5", "--cloud-wait-s", "5", "--json"], cwd=ROOT,
+                                    map_spec, "--speed", "0.5", "--cloud-wait-s", "5", "--json", *fallback], cwd=ROOT,
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             killed_at = None
             while kill_at_x is not None and killed_at is None and run.poll() is None:

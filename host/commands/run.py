@@ -52,6 +52,10 @@ def add_parser(subparsers):
     cloud.add_argument("--cloud-wait-s", type=float, default=10.0, metavar="S",
                        help="longest wait for the map, the first plan and the gains before the motors start "
                             "(default 10)")
+    cloud.add_argument("--cloud-fallback", action="store_true",
+                       help="with the roadmap route: if the service does not answer or finds no route within "
+                            "--cloud-wait-s, drive the straight line to the goal with sonar avoidance (and say so "
+                            "on the last line); without it such a run is refused before the motors start")
     cloud.add_argument("--no-pace", action="store_true",
                        help="with an emu:// port, run the lockstep emulator as fast as it goes instead of at the "
                             "wall clock's pace")
@@ -77,13 +81,20 @@ def run(args) -> int:
     if args.plot:
         output_file("--plot", args.plot, ".png")
     cloud = None
+    if args.cloud_fallback and not args.cloud:
+        raise CliError("--cloud-fallback needs --cloud URL")
     if args.cloud:
+        from host.cloud.robot.transport import service_url_problem
+
+        problem = service_url_problem(args.cloud)
+        if problem is not None:
+            raise CliError(f"--cloud {args.cloud}: {problem}")
         finite("--cloud-wait-s", args.cloud_wait_s, *CLOUD_WAIT_RANGE_S, "s")
         if args.adapt == "cloud" and args.controller != "fapc":
             raise CliError("--adapt cloud needs --controller fapc (the cloud estimates the FAPC's rule models)")
         token = args.cloud_token if args.cloud_token is not None else os.environ.get("KIWI_CLOUD_TOKEN") or None
         cloud = CloudOptions(args.cloud, map=args.map, adapt=args.adapt, route=args.route, token=token,
-                             wait_s=args.cloud_wait_s, pace=not args.no_pace,
+                             wait_s=args.cloud_wait_s, pace=not args.no_pace, fallback=args.cloud_fallback,
                              route_to=args.trajectory if args.route == "roadmap" else None)
     room = _room(args.room)
     check_link_options(args, robot)
@@ -141,6 +152,11 @@ def run(args) -> int:
                   f"{loop['controller_step_us']['p99']} us p99; loop period {loop['period_ms']['median']} / "
                   f"{loop['period_ms']['p99']} / {loop['period_ms']['max']} ms (median / p99 / max), "
                   f"{loop['skipped_samples']} samples skipped; stopped: {record.stopped_by}")
+    if cloud is not None and outcome.cloud.get("fallback"):
+        # The run drove what was asked only in part: said last, where a user looks (stderr under --json).
+        sys.stdout.flush()
+        print(f"kiwi run: {outcome.cloud['fallback']}: drove the straight line to the goal with avoidance "
+              "(--cloud-fallback), not a cloud route", file=sys.stderr if args.json else sys.stdout)
     return finish("run", report, args.json)
 
 

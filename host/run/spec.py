@@ -37,6 +37,9 @@ class CloudOptions:
     wait_s: float = 10.0  # longest wait for the map, the first plan and the gains before the motors start
     pace: bool = True  # with an emu:// port, run the lockstep emulator at the wall clock's pace
     route_to: str | None = None  # with route roadmap: a trajectory whose end is the goal instead of the map's
+    # With route roadmap, when the service does not answer or gives no route in time: drive the
+    # straight line to the goal with avoidance (and say so). Off: the run is refused, nothing driven.
+    fallback: bool = False
 
 
 @dataclass
@@ -96,6 +99,11 @@ class RunSpec:
         if not within(self.timeout_s, TIMEOUT_RANGE_S):
             raise RunError(f"timeout {self.timeout_s:g} s must be within {TIMEOUT_RANGE_S[0]:g}-{TIMEOUT_RANGE_S[1]:g} s")
         if self.cloud is not None:
+            from host.cloud.robot.transport import service_url_problem
+
+            problem = service_url_problem(self.cloud.url)
+            if problem is not None:
+                raise RunError(f"cloud URL {self.cloud.url!r}: {problem}")
             if not within(self.cloud.wait_s, CLOUD_WAIT_RANGE_S):
                 raise RunError(f"cloud wait {self.cloud.wait_s:g} s must be within "
                                f"{CLOUD_WAIT_RANGE_S[0]:g}-{CLOUD_WAIT_RANGE_S[1]:g} s")

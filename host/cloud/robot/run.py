@@ -3,9 +3,11 @@
 Before the motors start (bounded by the wait): the map (used, or uploaded), the latest roadmap
 and a route from where the robot stands to the goal, the PDC's gains, the adaptation session.
 In the loop: the route and the sonar avoidance, echo points handed to the client, the cloud's
-answers read from the background threads; nothing in the loop waits on the network. Without a
-plan in time the robot takes the straight line to the goal with avoidance; when the route runs
-out it stops.
+answers read from the background threads; nothing in the loop waits on the network. A service
+that does not answer, or no route in time, refuses the run before the motors start (a run that
+drove something other than what was asked is no success), unless the run asked for the
+fallback: then the robot takes the straight line to the goal with avoidance, and `info
+["fallback"]` says why. When the route runs out it stops.
 """
 from __future__ import annotations
 
@@ -16,6 +18,9 @@ import sys
 import time
 
 from host.run.spec import RunError
+
+
+_NOTHING_DRIVEN = "nothing driven (--cloud-fallback drives the straight line to the goal with avoidance instead)"
 
 
 class CloudRobotRun:
@@ -91,6 +96,8 @@ class CloudRobotRun:
             except MapError as exc:
                 if not exc.unreachable or world is None:
                     raise
+                if not options.fallback:
+                    raise MapError(f"{exc}: {_NOTHING_DRIVEN}") from None
                 world_dict, info["map_source"] = local_world(world), f"local world ({exc})"
         except MapError as exc:
             raise RunError(str(exc)) from None
@@ -114,8 +121,15 @@ class CloudRobotRun:
             waypoints, info["route_source"] = plan.waypoints, f"cloud roadmap {plan.roadmap_version}"
             info.update(plan_waypoints=len(plan.waypoints), plan_query_ms=round(plan.query_ms, 2))
         else:
-            why = plan.reason if plan is not None else f"no plan within {options.wait_s:g} s"
+            why = (f"the service at {options.url} found no route: {plan.reason}" if plan is not None else
+                   f"no route from the service at {options.url} within {options.wait_s:g} s"
+                   + (" (it does not answer)" if info["map_source"].startswith("local world") else ""))
+            if not options.fallback:
+                client.stop(2.0)
+                self.client = None
+                raise RunError(f"{why}: {_NOTHING_DRIVEN}")
             waypoints, info["route_source"] = straight(start, goal), f"fallback: straight line ({why})"
+            info["fallback"] = why
         path = route_path(waypoints)
         info["route_length_m"] = round(sum(math.dist(a, b) for a, b in zip(path, path[1:])), 3)
         ox, oy, oh = origin

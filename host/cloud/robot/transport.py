@@ -2,11 +2,35 @@
 from __future__ import annotations
 
 import json
+import re
+import urllib.parse
 from dataclasses import dataclass
 
 import httpx
 
 from host.cloud.shared.wire import MAX_PAYLOAD_BYTES
+
+
+def service_url_problem(url: str) -> str | None:
+    """Why url cannot be a service's address (http[s]://HOST[:PORT][/PATH]), or None: checked before
+    anything waits on the network, so that a typo is one line at once and not a run without its cloud."""
+    expected = "expected http://HOST[:PORT] or https://HOST[:PORT]"
+    try:
+        parts = urllib.parse.urlsplit(url)
+        port = parts.port
+    except ValueError as exc:
+        return f"port out of range 1-65535 ({exc})" if "port" in str(exc).lower() else f"not a service URL ({exc})"
+    if parts.scheme not in ("http", "https"):
+        return f"not a service URL ({expected})"
+    if not parts.hostname:
+        return f"names no host ({expected})"
+    if not re.fullmatch(r"[A-Za-z0-9._~%:-]+", parts.hostname):
+        return f"the host {parts.hostname!r} is no host name or address"
+    if port == 0:
+        return "port 0 is no service's port (1-65535)"
+    if parts.query or parts.fragment:
+        return "a service URL has no query or fragment (http://HOST[:PORT][/PATH])"
+    return None
 
 
 class TransportError(Exception):
