@@ -82,7 +82,9 @@ class Link:
             from host.robot import load_robot
 
             robot = load_robot()
-        self.timeline = Timeline(StateLimits.for_robot(robot, robot.link.telemetry_period_s))
+        # The period is the MCU's own, from IDENTIFY (builds differ: 15 ms, 10 ms at 115200 baud);
+        # until it is known a STATE may take any forward step within the gap.
+        self.timeline = Timeline(StateLimits.for_robot(robot, None))
         self.stats = LinkStats(self.timeline)
         self.identify: msg.Identify | None = None
         self._seq = 1  # the MCU acknowledges 0 before any command: start elsewhere to see the change

@@ -50,9 +50,14 @@ def genuine(n, start_ticks=1000, start_counts=(500, -300, 20000), first=0):
     return states, [state_frame(first + i, t, c) for i, (t, c) in enumerate(states)]
 
 
+IDENTIFY = fr.encode_frame(fr.Type.IDENTIFY, 0, msg.Identify(
+    (1, 1, 0), fr.PROTOCOL_VERSION, 0, round(ROBOT.link.telemetry_period_s * 1000), 250, 9600,
+    (0, 60, 120, 180, 240, 300), (30, 270, 150), 1, 30, 5).to_payload())
+
+
 def replay(frames):
-    """Every Sample the link makes of the frames, and the link."""
-    port = _Replay(frames)
+    """Every Sample the link makes of the frames, after the IDENTIFY that tells it the period, and the link."""
+    port = _Replay([IDENTIFY, *frames])
     link = Link(port, "replay", ROBOT)
     samples = []
     while port.frames:
@@ -124,7 +129,7 @@ def test_an_echo_of_a_command_never_sent_is_rejected():
     states, frames = genuine(10)
     ticks, counts = states[5]
     echo = state_frame(5, ticks, counts, ack=9)  # the time and counts of a real frame
-    port = _Replay(frames[:5] + [echo] + frames[5:])
+    port = _Replay([IDENTIFY] + frames[:5] + [echo] + frames[5:])
     link = Link(port, "replay", ROBOT)
     link.send_targets((127, 127, 127))  # seq 1: the only one the MCU may echo besides 0
     samples = []
@@ -143,3 +148,19 @@ def test_the_rejected_count_is_in_the_link_summary_of_an_emulated_run():
     summary = link.summary()
     assert {"rejected_states", "rejected_by_time", "rejected_by_counts", "rejected_by_ack", "resyncs"} <= set(summary)
     assert summary["rejected_states"] <= 2 and summary["resyncs"] == 0  # a lossy genuine stream passes
+
+
+def test_the_period_is_the_mcus_own_from_identify():
+    """A 115200-baud build streams every 10 ms whatever the robot description says."""
+    ten_ms = round(0.010 / TICK_S)
+    frames = [state_frame(i, 500 + i * ten_ms, (i, i, i)) for i in range(30)]
+    identify = fr.encode_frame(fr.Type.IDENTIFY, 0, msg.Identify(
+        (1, 1, 0), fr.PROTOCOL_VERSION, 0, 10, 250, 115200, (0,), (30, 270, 150), 1, 30, 5).to_payload())
+    for stream in (frames, [identify] + frames):
+        port = _Replay(stream)
+        link = Link(port, "replay", ROBOT)
+        samples = []
+        while port.frames:
+            samples += [e for e in link.poll() if isinstance(e, Sample)]
+        assert len(samples) == 30 and link.stats.rejected_states == 0 and link.timeline.resyncs == 0
+    assert link.timeline.limits.period_s == 0.010
