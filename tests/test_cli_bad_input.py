@@ -38,6 +38,9 @@ def _files(tmp: Path) -> dict[str, Path]:
     put("world_bigint.toml", (ROOT / "scenarios" / "empty.toml").read_text().replace("x_max_m = 10.0",
                                                                                   "x_max_m = " + "9" * 5001))
     put("deep.toml", "a = " + "[" * 100_000 + "]" * 100_000 + "\n")
+    controller = (ROOT / "config" / "controller.toml").read_text()
+    put("controller_nan.toml", controller.replace("kp_xy = 2.0 ", "kp_xy = nan ", 1))
+    put("controller_bigint.toml", controller.replace("kp_xy = 2.0 ", "kp_xy = " + "9" * 5001 + " ", 1))
     put("ok.csv", "x_m,y_m\n0,0\n0.5,0\n1,0\n")
     for name in ("dir.csv", "dir.json", "dir.toml", "dir.jsonl", "dir.png", "dir.elf"):
         (tmp / name).mkdir()
@@ -83,6 +86,10 @@ CASES = {
     "emulate robot is a directory": (["emulate", "--robot", "<dir.toml>", "--for", "0.1"], "dir.toml: is a directory"),
     # controller configs
     "controller config is a directory": (RUN + ["--controller-config", "<dir.toml>"], "dir.toml: is a directory"),
+    "controller config nan": (RUN + ["--controller-config", "<controller_nan.toml>"], "outer.kp_xy = nan"),
+    "controller config 5,001 digits": (RUN + ["--controller-config", "<controller_bigint.toml>"],
+                                       "5001 digits at line 8 (kp_xy)"),
+    "controller config nested 100,000 deep": (RUN + ["--controller-config", "<deep.toml>"], "nested too deeply"),
     "eval controller config not utf-8": (["eval", "--controller-config", "<bad.toml>"], "bad.toml: not valid UTF-8"),
     "ui controller config not utf-8": (["ui", "--controller-config", "<bad.toml>"], "bad.toml: not valid UTF-8"),
     # worlds
@@ -90,13 +97,14 @@ CASES = {
     "emulate world is a directory": (["emulate", "--world", "<dir.toml>", "--for", "0.1"], "dir.toml: is a directory"),
     "emulate world integer of 5,001 digits": (["emulate", "--world", "<world_bigint.toml>", "--for", "0.1"],
                                               "5001 digits at line 8 (x_max_m)"),
+    "emulate world nested 100,000 deep": (["emulate", "--world", "<deep.toml>", "--for", "0.1"], "nested too deeply"),
     "run room not utf-8": (RUN + ["--room", "<bad.toml>"], "bad.toml: not valid UTF-8"),
     "run room is a directory": (RUN + ["--room", "<dir.toml>"], "dir.toml: is a directory"),
     "run port world not utf-8": (["run", "--port", "emu://<bad.toml>"], "bad.toml: not valid UTF-8"),
     "demo world not utf-8": (["demo", "--world", "<bad.toml>"], "bad.toml: not valid UTF-8"),
     "eval world is a directory": (["eval", "--world", "<dir.toml>"], "dir.toml: is a directory"),
     "ui room not utf-8": (["ui", "--room", "<bad.toml>"], "bad.toml: not valid UTF-8"),
-    "run map world not utf-8": (RUN + ["--cloud", "http://127.0.0.1:9", "--map", "m=<bad.toml>"],
+    "run map world not utf-8": (RUN + ["--cloud", "http://127.0.0.1:9", "--cloud-fallback", "--map", "m=<bad.toml>"],
                                 "bad.toml: not valid UTF-8"),
     "cloud serve map not utf-8": (["cloud", "serve", "--map", "m=<bad.toml>"], "bad.toml: not valid UTF-8"),
     "cloud serve map 5,001 digits": (["cloud", "serve", "--map", "m=<world_bigint.toml>"], "5001 digits"),
