@@ -168,16 +168,16 @@ class Timeline:
         agrees = abs(ticks * TICK_S - (first.host_s - anchor.host_s)) <= CLOCK_AGREEMENT_S
         if agrees and ticks * TICK_S <= MAX_GAP_S and counts_problem(steps, ticks, self.limits) is None:
             # The same clock, off its phase (a late pass, a period change): nothing is lost.
-            self.last_resync = f"MCU clock off its period by {ticks * TICK_S * 1000:.1f} ms; timeline kept"
+            self.last_resync = f"MCU clock stepped {ticks * TICK_S * 1000:.1f} ms, off its period; timeline kept"
         else:
             # A new clock (the MCU restarted): the host's clock bridges the gap, no motion is invented.
             ticks = max(1, round((first.host_s - anchor.host_s) / TICK_S))
             steps = (0, 0, 0)
             self.last_resync = "MCU clock restarted; new timeline taken up, counts continue from the last accepted"
         placed = self._placed(first, anchor, ticks, steps)
-        for point_ in self._chain[1:]:
-            placed = self._placed(point_, placed, step_ticks(placed, point_.raw_ticks, point_.host_s),
-                                  count_steps(placed, point_.raw_counts))
+        for later in self._chain[1:]:
+            placed = self._placed(later, placed, step_ticks(placed, later.raw_ticks, later.host_s),
+                                  count_steps(placed, later.raw_counts))
         self._chain.clear()
         self._phase_free = False
         self.resyncs += 1
