@@ -102,7 +102,8 @@ class FrameBuilder:
             latency = stats.latencies_s[-1] if stats.latencies_s else None
             frame["link"] = dict(latency_ms=_r(None if latency is None else 1e3 * latency, 1),
                                  lost_states=stats.lost_states, lost_frames=counters.lost_frames,
-                                 crc_errors=counters.crc_errors, states=stats.states)
+                                 crc_errors=counters.crc_errors, states=stats.states,
+                                 rejected_states=stats.rejected_states)
         if session is not None and session.emulator is not None:
             frame["collisions"] = session.emulator.collisions
         return frame

@@ -84,7 +84,7 @@ function showLive(f) {
   }));
   const l = f.link;
   if (l) $("link").textContent = `latency ${l.latency_ms ?? "–"} ms, lost ${l.lost_states} states / ${l.lost_frames} frames, ` +
-                                 `CRC errors ${l.crc_errors}, ${l.states} states`;
+                                 `CRC errors ${l.crc_errors}, ${l.states} states (${l.rejected_states} implausible refused)`;
   const p = f.truth || f.odometry;
   $("pose").textContent = `t ${f.t_s.toFixed(2)} s, mode ${f.mode}` + (f.truth ? `, truth (${p[0].toFixed(2)}, ${p[1].toFixed(2)})` : "") +
                           `, odometry (${f.odometry[0].toFixed(2)}, ${f.odometry[1].toFixed(2)})` +
