@@ -41,7 +41,7 @@ def open_link(port: str, robot, baud: int | None = None, timeout_s: float = 1.0)
     from host.raw_probe import RawProtocolRobot, probe_raw
 
     sim_device.register()
-    link = Link.open(port, baud if baud is not None else robot.link.baud)
+    link = Link.open(port, baud if baud is not None else robot.link.baud, robot)
     try:
         link.connect(timeout_s=timeout_s)
     except LinkError:
@@ -92,7 +92,7 @@ def run(spec: RunSpec) -> RunOutcome:
                 controller = make_controller(controller, spec.robot, spec.cfg, spec.pdc_gains)
             except ValueError as exc:
                 raise RunError(str(exc)) from None
-        reference = as_trajectory(spec.reference, spec.speed_m_s, spec.robot)
+        reference = as_trajectory(spec.reference, spec.speed_m_s, spec.robot, spec.room)
         factory, origin = avoidance_factory(spec), None
     link = None
     try:
