@@ -30,7 +30,10 @@ def _one_line(exc: RequestValidationError) -> str:
     first = errors[0]
     where = ".".join(str(part) for part in first.get("loc", ()) if part != "body") or "body"
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
-    return f"{where}: {first.get('msg', 'invalid')}{more}".replace("\n", " ")
+    msg = str(first.get("msg", "invalid")).removeprefix("Value error, ")
+    # A check of a whole table (schemas.JsonTable) names the field itself and the place within it.
+    line = msg if msg.startswith(f"{where}.") else f"{where}: {msg}"
+    return f"{line}{more}".replace("\n", " ")
 
 
 def create_app(config: ServiceConfig) -> FastAPI:

@@ -1,18 +1,25 @@
 """Request and response bodies of the controller services: gain synthesis and the adaptive law's slow updates."""
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated
 
 from pydantic import BaseModel, Field
 
-from host.cloud.service.schemas import Strict
+from host.cloud.service.schemas import JsonTable, Strict
 
 MAX_BATCH_SAMPLES = 2000   # ~30 s of 15 ms samples in one request
+# Telemetry values: far beyond any wheel speed, command or error the robot produces (its top speed is
+# 0.5 m/s, commands are fractions of the servo span), small enough that the estimator's sums stay finite.
+MAX_TELEMETRY_ABS = 100.0
+MAX_MCU_TIME_S = 2.0**32 / 1000.0   # the MCU's millisecond clock wraps at 2^32 ms
+Signal = Annotated[float, Field(ge=-MAX_TELEMETRY_ABS, le=MAX_TELEMETRY_ABS)]
+Sign = Annotated[float, Field(ge=-1.0, le=1.0)]
+Membership = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
 class GainsRequest(Strict):
-    robot: dict[str, Any] = Field(description="a robot description with config/robot.toml's structure, as JSON")
-    controller: dict[str, Any] | None = Field(None, description="config/controller.toml's structure; default: "
+    robot: JsonTable = Field(description="a robot description with config/robot.toml's structure, as JSON")
+    controller: JsonTable | None = Field(None, description="config/controller.toml's structure; default: "
                                                                 "the service's own config/controller.toml")
 
 
@@ -42,8 +49,8 @@ class GainsAnswer(BaseModel):
 
 
 class AdaptSessionCreate(Strict):
-    robot: dict[str, Any]
-    controller: dict[str, Any] | None = None
+    robot: JsonTable
+    controller: JsonTable | None = None
     forget_s: float = Field(60.0, ge=1.0, le=3600.0, description="time constant of the estimator's forgetting")
 
 
@@ -51,12 +58,12 @@ class TelemetryBatch(Strict):
     """Consecutive samples (columns of equal length): seq of the first, then per sample and wheel."""
 
     first_seq: int = Field(ge=0, le=2**53)
-    t: list[float] = Field(max_length=MAX_BATCH_SAMPLES, description="the MCU's sample instants t_k, s")
-    v: list[list[float]] = Field(max_length=MAX_BATCH_SAMPLES, description="wheel speed estimates at t_k, m/s")
-    u: list[list[float]] = Field(max_length=MAX_BATCH_SAMPLES, description="mean command over (t_k-1, t_k]")
-    s: list[list[float]] = Field(max_length=MAX_BATCH_SAMPLES, description="mean sign of that command")
-    e: list[list[float]] = Field(max_length=MAX_BATCH_SAMPLES, description="reference-model error e = v - v_m")
-    h: list[list[list[float]]] = Field(max_length=MAX_BATCH_SAMPLES, description="premise memberships of v")
+    t: list[Annotated[float, Field(ge=0.0, le=MAX_MCU_TIME_S)]] = Field(max_length=MAX_BATCH_SAMPLES, description="the MCU's sample instants t_k, s")
+    v: list[list[Signal]] = Field(max_length=MAX_BATCH_SAMPLES, description="wheel speed estimates at t_k, m/s")
+    u: list[list[Signal]] = Field(max_length=MAX_BATCH_SAMPLES, description="mean command over (t_k-1, t_k]")
+    s: list[list[Sign]] = Field(max_length=MAX_BATCH_SAMPLES, description="mean sign of that command")
+    e: list[list[Signal]] = Field(max_length=MAX_BATCH_SAMPLES, description="reference-model error e = v - v_m")
+    h: list[list[list[Membership]]] = Field(max_length=MAX_BATCH_SAMPLES, description="premise memberships of v")
 
 
 class WheelEstimate(BaseModel):

@@ -1,11 +1,11 @@
 """Request and response bodies of the service's API, as pydantic models (they make the OpenAPI schema)."""
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationInfo
 
-from host.cloud.service.limits import MAX_COORD_M, MAX_NODES, MAX_REPORT_ITEMS
+from host.cloud.service.limits import MAX_COORD_M, MAX_NODES, MAX_REPORT_ITEMS, LimitError, check_json_tree
 
 
 def _robot_radius_m() -> float:
@@ -15,6 +15,19 @@ def _robot_radius_m() -> float:
 
 
 Coordinate = Field(ge=-MAX_COORD_M, le=MAX_COORD_M)
+
+
+def _json_tree(value: dict, info: ValidationInfo) -> dict:
+    try:
+        check_json_tree(value, info.field_name or "")
+    except LimitError as exc:  # pydantic makes a ValueError a 422 naming the field
+        raise ValueError(str(exc)) from None
+    return value
+
+
+# A free-form table (a world, a robot, a controller): every number finite and of bounded size, bounded depth,
+# checked before any code that does arithmetic on it sees it.
+JsonTable = Annotated[dict[str, Any], AfterValidator(_json_tree)]
 
 
 class Strict(BaseModel):
@@ -33,7 +46,7 @@ class Planning(Strict):
 
 
 class MapUpload(Strict):
-    world: dict[str, Any] = Field(description="a world with the structure of scenarios/*.toml, as JSON; bounds "
+    world: JsonTable = Field(description="a world with the structure of scenarios/*.toml, as JSON; bounds "
                                               "are required")
     planning: Planning = Field(default_factory=Planning)
 
