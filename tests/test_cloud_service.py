@@ -135,9 +135,12 @@ def test_slow_clients_cannot_stall_the_others(service):
         assert httpx.get(f"{service.url}/v1/health", timeout=2).status_code == 200
     assert time.monotonic() - t0 < 2.0
     time.sleep(2.5)  # past the 1.5 s head deadline and the 2 s request timeout
-    for s in trickles:
+    for s in trickles:  # closed by the service: at the deadline, or at once past the 16 a client address may hold
         s.settimeout(2)
-        assert s.recv(100) == b""  # closed by the service
+        try:
+            assert s.recv(100) == b""
+        except ConnectionResetError:
+            pass
     slow_body.settimeout(2)
     assert b" 503 " in slow_body.recv(1000)
 

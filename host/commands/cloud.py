@@ -33,6 +33,8 @@ def add_parser(subparsers):
                        help="longest a request may take, body upload included (default 10 s)")
     serve.add_argument("--head-timeout-s", type=float, default=10.0,
                        help="a connection's request head must be complete within this (default 10 s)")
+    serve.add_argument("--idle-timeout-s", type=float, default=2.0,
+                       help="a new connection that sends nothing for this long is closed (default 2 s)")
     serve.add_argument("--inject-latency-ms", type=float, default=0.0,
                        help="test/dev: delay every response by this many ms")
     serve.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
@@ -73,10 +75,12 @@ def run(args) -> int:
     finite("--inject-latency-ms", args.inject_latency_ms, 0, 10000, "ms")
     finite("--request-timeout-s", args.request_timeout_s, 0.1, 600, "s")
     finite("--head-timeout-s", args.head_timeout_s, 0.1, 600, "s")
+    finite("--idle-timeout-s", args.idle_timeout_s, 0.1, 600, "s")
     config = ServiceConfig(host=args.host, port=args.port, token=token,
                            state_dir=Path(args.state_dir) if args.state_dir else None, refresh_s=args.refresh_s,
                            inject_latency_ms=args.inject_latency_ms, request_timeout_s=args.request_timeout_s,
-                           head_timeout_s=args.head_timeout_s, max_concurrent_precomputes=args.max_precomputes,
+                           head_timeout_s=args.head_timeout_s,
+                           idle_timeout_s=args.idle_timeout_s, max_concurrent_precomputes=args.max_precomputes,
                            preload_maps=_preload(args.map))
     from host.cloud.service.server import serve
 

@@ -17,6 +17,10 @@ class ServiceConfig:
     max_body_bytes: int = 1024 * 1024
     request_timeout_s: float = 10.0
     head_timeout_s: float = 10.0           # a connection must send a complete request head within this
+    idle_timeout_s: float = 2.0            # a new connection that sends nothing for this long is closed
+    max_head_bytes: int = 16 * 1024
+    max_waiting_per_address: int = 16      # connections without a complete request head, per client address
+    max_waiting: int = 100                 # the same over all addresses: half of max_connections stays for requests
     max_concurrent_precomputes: int = 1
     precompute_timeout_s: float = 60.0
     max_connections: int = 200

@@ -23,7 +23,8 @@ def free_port() -> int:
 class ServiceProcess:
     """start() launches the service and waits until /v1/health answers; kill() is a hard SIGKILL."""
 
-    def __init__(self, *extra_args: str, port: int | None = None, token: str | None = None):
+    def __init__(self, *extra_args: str, port: int | None = None, token: str | None = None, root: Path = ROOT):
+        self.root = root  # the checkout whose `host` package is served (a bench may compare two)
         self.port = port or free_port()
         self.token = token
         self.extra_args = list(extra_args)
@@ -43,7 +44,7 @@ class ServiceProcess:
             args += ["--token", self.token]
         # The log goes to a file: a pipe nobody reads would fill up and stall the service.
         self.log = tempfile.TemporaryFile()
-        self.proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=self.log,
+        self.proc = subprocess.Popen(args, cwd=self.root, stdout=subprocess.DEVNULL, stderr=self.log,
                                      env={**os.environ, "PYTHONUNBUFFERED": "1"})
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:

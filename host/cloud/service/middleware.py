@@ -58,8 +58,9 @@ class BearerAuth:
         if scope["type"] == "websocket":
             await send({"type": "websocket.close", "code": 1008, "reason": "missing or wrong bearer token"})
             return
+        # The connection ends with the refusal: one without the token must not stay open to hold a place.
         await _send_json(send, 401, "missing or wrong bearer token (send Authorization: Bearer TOKEN)",
-                         [(b"www-authenticate", b"Bearer")])
+                         [(b"www-authenticate", b"Bearer"), (b"connection", b"close")])
 
 
 class BodyLimit:

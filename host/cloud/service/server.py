@@ -1,50 +1,25 @@
-"""Running the app under uvicorn, with a deadline for request heads (slowloris) and bounded connections."""
+"""Running the app under uvicorn, with the connection limits of connections.py (head size, deadlines, floods)."""
 from __future__ import annotations
 
 import asyncio
 import logging
 
 import uvicorn
-from uvicorn.protocols.http.h11_impl import H11Protocol
 
 from host.cloud.service.app import create_app
 from host.cloud.service.config import ServiceConfig
-
-
-def head_timeout_protocol(timeout_s: float) -> type[H11Protocol]:
-    """uvicorn's h11 protocol that closes a connection whose request head is not complete in timeout_s.
-
-    uvicorn only times out idle keep-alive connections; a client that trickles a header byte by byte
-    would otherwise hold its connection (and a place under limit_concurrency) for ever.
-    """
-
-    class HeadTimeoutProtocol(H11Protocol):
-        def connection_made(self, transport) -> None:
-            super().connection_made(transport)
-            self._arm_head_timer()
-
-        def on_response_complete(self) -> None:
-            super().on_response_complete()
-            self._arm_head_timer()
-
-        def _arm_head_timer(self) -> None:
-            cycle = self.cycle
-            self.loop.call_later(timeout_s, self._head_deadline, cycle)
-
-        def _head_deadline(self, cycle_when_armed) -> None:
-            # No new request began since the timer was armed: the head never arrived.
-            if self.cycle is cycle_when_armed and not self.transport.is_closing():
-                self.transport.close()
-
-    return HeadTimeoutProtocol
+from host.cloud.service.connections import ConnectionLimits, guarded_protocol
 
 
 def uvicorn_config(config: ServiceConfig, log_level: str = "info") -> uvicorn.Config:
     return uvicorn.Config(
         create_app(config), host=config.host, port=config.port, log_level=log_level,
-        http=head_timeout_protocol(config.head_timeout_s), ws="websockets-sansio",
+        http=guarded_protocol(ConnectionLimits(
+            max_head_bytes=config.max_head_bytes, head_timeout_s=config.head_timeout_s,
+            idle_timeout_s=config.idle_timeout_s, max_waiting_per_address=config.max_waiting_per_address,
+            max_waiting=config.max_waiting)), ws="websockets-sansio",
         limit_concurrency=config.max_connections, timeout_keep_alive=5,
-        h11_max_incomplete_event_size=16 * 1024, ws_max_size=64 * 1024, timeout_graceful_shutdown=2,
+        h11_max_incomplete_event_size=config.max_head_bytes, ws_max_size=64 * 1024, timeout_graceful_shutdown=2,
         access_log=False)
 
 
