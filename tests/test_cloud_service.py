@@ -1,5 +1,6 @@
 """The service on loopback, started as `kiwi cloud serve` in a subprocess: API, limits, auth, slow clients."""
 import json
+import os
 import socket
 import subprocess
 import sys
@@ -7,6 +8,7 @@ import time
 
 import httpx
 import pytest
+from websockets.exceptions import ConnectionClosedError
 from websockets.sync.client import connect
 
 from host.cloud.service.devserver import ROOT, ServiceProcess
@@ -153,9 +155,27 @@ def test_every_request_needs_the_token_when_one_is_set(secured):
             assert response.status_code == 401, (path, headers)
             assert "bearer token" in response.json()["detail"]
     assert httpx.get(url + "/v1/maps", headers=secured.headers()).status_code == 200
-    with pytest.raises(Exception):
-        with connect(f"ws://127.0.0.1:{secured.port}/v1/maps/room/updates", open_timeout=5) as ws:
+
+
+@pytest.mark.parametrize("headers", [{}, {"authorization": "Bearer wrong"}])
+def test_a_websocket_without_the_token_is_closed_with_1008(secured, headers):
+    # Accepted, then closed with 1008 (policy violation): a browser's WebSocket sees the close code,
+    # never a refused handshake's HTTP status.
+    with connect(f"ws://127.0.0.1:{secured.port}/v1/maps/room/updates", open_timeout=5,
+                 additional_headers=headers) as ws:
+        with pytest.raises(ConnectionClosedError) as closed:
             ws.recv(timeout=5)
+    assert closed.value.rcvd.code == 1008 and "bearer token" in closed.value.rcvd.reason
+    with connect(f"ws://127.0.0.1:{secured.port}/v1/maps/room/updates", open_timeout=5,
+                 additional_headers=secured.headers()) as ws:
+        assert json.loads(ws.recv(timeout=20))["event"] == "roadmap"
+
+
+def test_a_websocket_for_an_unknown_map_is_closed_with_1008(service):
+    with connect(f"ws://127.0.0.1:{service.port}/v1/maps/nope/updates", open_timeout=5) as ws:
+        with pytest.raises(ConnectionClosedError) as closed:
+            ws.recv(timeout=5)
+    assert closed.value.rcvd.code == 1008 and "no map 'nope'" in closed.value.rcvd.reason
 
 
 def _cli(*args):
@@ -163,11 +183,37 @@ def _cli(*args):
                           timeout=60)
 
 
-def test_refuses_to_listen_beyond_loopback_without_a_token():
-    result = _cli("cloud", "serve", "--host", "0.0.0.0", "--port", "0")
+@pytest.mark.parametrize("host", ["0.0.0.0", "::", "10.1.2.3", "::ffff:127.0.0.1", "example.invalid"])
+def test_refuses_to_listen_beyond_loopback_without_a_token(host):
+    result = _cli("cloud", "serve", "--host", host, "--port", "0")
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("kiwi cloud: refusing to listen on 0.0.0.0 without a token")
+    assert len(lines) == 1 and lines[0].startswith(f"kiwi cloud: refusing to listen on {host} without a token")
+
+
+def test_every_loopback_address_may_serve_without_a_token_and_the_help_says_so():
+    help_text = " ".join(_cli("cloud", "serve", "--help").stdout.split())
+    assert "a loopback address (127.0.0.0/8, ::1, localhost) may go without a token; any other needs one" in help_text
+    with ServiceProcess(host="127.0.0.2") as s:
+        assert httpx.get(f"http://127.0.0.2:{s.port}/v1/health", timeout=5).status_code == 200
+
+
+@pytest.mark.parametrize("token, reason", [
+    (" " * 16, "only letters, digits and -._~+/"),
+    ("\t" * 20, "only letters, digits and -._~+/"),
+    ("a token with spaces in it", "only letters, digits and -._~+/"),
+    ("short-7x", "at least 16 characters"),
+    ("a" * 32, "at least 8 different characters"),
+    ("abcdabcdabcdabcd", "at least 8 different characters"),
+    ("0123456789abcdefgh", "runs"),
+    ("aaaaaaaabbbbbbbbcdefghij", "runs"),
+])
+def test_weak_tokens_are_refused_in_one_line(token, reason):
+    for args, env in ((["--token", token], {}), ([], {"KIWI_CLOUD_TOKEN": token})):
+        result = subprocess.run([sys.executable, "-m", "host.cli", "cloud", "serve", "--port", "0", *args], cwd=ROOT,
+                                capture_output=True, text=True, timeout=60, env={**os.environ, **env})
+        lines = result.stderr.strip().splitlines()
+        assert result.returncode == 2 and len(lines) == 1 and reason in lines[0], (token, env, result.stderr)
 
 
 def test_cli_rejects_bad_values_in_one_line():

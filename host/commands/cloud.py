@@ -17,12 +17,16 @@ def add_parser(subparsers):
         description="The cloud side of the robot/cloud split (docs/cloud.md).")
     sub = parser.add_subparsers(dest="cloud_command", required=True, metavar="ACTION")
     serve = sub.add_parser("serve", help="serve the HTTP and WebSocket API",
-                           description="Serve maps and their roadmaps. Binds to 127.0.0.1 unless told otherwise; "
-                                       "any other address needs a token.")
-    serve.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+                           description="Serve maps and their roadmaps. Binds to 127.0.0.1 unless told otherwise: "
+                                       "a loopback address (127.0.0.0/8, ::1, localhost) may go without a token; "
+                                       "any other needs one.")
+    serve.add_argument("--host", default="127.0.0.1",
+                       help="address to bind (default 127.0.0.1; beyond loopback a token is required)")
     serve.add_argument("--port", type=int, default=8000, help="TCP port (default 8000)")
     serve.add_argument("--token", default=None,
-                       help="require 'Authorization: Bearer TOKEN' on every request (default: $KIWI_CLOUD_TOKEN)")
+                       help="require 'Authorization: Bearer TOKEN' on every request (default: $KIWI_CLOUD_TOKEN); "
+                            "16 or more random characters of A-Z a-z 0-9 -._~+/ (e.g. python -c "
+                            "'import secrets; print(secrets.token_urlsafe(24))')")
     serve.add_argument("--state-dir", default=None, metavar="DIR", help="keep maps here across restarts")
     serve.add_argument("--map", action="append", default=[], metavar="[ID=]WORLD",
                        help="load a scenario name or world TOML file as a map at start (repeatable)")
@@ -60,15 +64,16 @@ def _preload(specs: list[str]) -> tuple[tuple[str, dict], ...]:
 
 
 def run(args) -> int:
-    from host.cloud.service.config import ServiceConfig, is_loopback
+    from host.cloud.service.config import ServiceConfig, is_loopback, weak_token_reason
     from host.cloud.service.limits import LimitError
 
+    source = "--token" if args.token is not None else "KIWI_CLOUD_TOKEN"
     token = args.token if args.token is not None else os.environ.get("KIWI_CLOUD_TOKEN") or None
+    if token is not None and (reason := weak_token_reason(token)):
+        raise CliError(f"{source}: {reason}")
     if not is_loopback(args.host) and not token:
         raise CliError(f"refusing to listen on {args.host} without a token: anyone who reaches it could change "
-                       "the maps (give --token or KIWI_CLOUD_TOKEN, or bind 127.0.0.1)")
-    if token is not None and len(token) < 16:
-        raise CliError("the token must be at least 16 characters")
+                       "the maps (give --token or KIWI_CLOUD_TOKEN, or bind a loopback address such as 127.0.0.1)")
     finite("--port", args.port, 0, 65535)
     finite("--refresh-s", args.refresh_s, 1, 86400, "s")
     finite("--max-precomputes", args.max_precomputes, 1, 16)

@@ -331,12 +331,13 @@ class CloudClient:
             try:
                 with connect(self._ws_url, additional_headers=self._ws_headers, open_timeout=3.0, close_timeout=1.0,
                              max_size=64 * 1024) as ws:
-                    backoff_s = 0.5
                     while not self._stopping:
                         try:
                             ws.recv(timeout=0.5)
                         except TimeoutError:
                             continue
+                        # Only a notice resets the backoff: a refused token is an accept and a close 1008.
+                        backoff_s = 0.5
                         self.counters["ws_notices"] += 1
                         self._wake.set()
             except (OSError, WebSocketException, TimeoutError):

@@ -23,8 +23,10 @@ def free_port() -> int:
 class ServiceProcess:
     """start() launches the service and waits until /v1/health answers; kill() is a hard SIGKILL."""
 
-    def __init__(self, *extra_args: str, port: int | None = None, token: str | None = None, root: Path = ROOT):
+    def __init__(self, *extra_args: str, port: int | None = None, token: str | None = None, root: Path = ROOT,
+                 host: str = "127.0.0.1"):
         self.root = root  # the checkout whose `host` package is served (a bench may compare two)
+        self.host = host
         self.port = port or free_port()
         self.token = token
         self.extra_args = list(extra_args)
@@ -32,14 +34,14 @@ class ServiceProcess:
 
     @property
     def url(self) -> str:
-        return f"http://127.0.0.1:{self.port}"
+        return f"http://{self.host}:{self.port}"
 
     def headers(self) -> dict:
         return {"authorization": f"Bearer {self.token}"} if self.token else {}
 
     def start(self, timeout_s: float = 20.0) -> "ServiceProcess":
-        args = [sys.executable, "-m", "host.cli", "cloud", "serve", "--port", str(self.port), "--log-level",
-                "warning", *self.extra_args]
+        args = [sys.executable, "-m", "host.cli", "cloud", "serve", "--host", self.host, "--port", str(self.port),
+                "--log-level", "warning", *self.extra_args]
         if self.token:
             args += ["--token", self.token]
         # The log goes to a file: a pipe nobody reads would fill up and stall the service.

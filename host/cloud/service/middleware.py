@@ -14,6 +14,18 @@ async def _send_json(send, status: int, detail: str, headers: list | None = None
     await send({"type": "http.response.body", "body": body})
 
 
+async def close_websocket(receive, send, reason: str) -> None:
+    """Accepts, then closes with 1008 (policy violation), as docs/cloud.md says.
+
+    Closing before the accept would refuse the handshake with HTTP 403 instead, which a browser's
+    WebSocket reports as a bare error without any reason; after the accept the client reads the code.
+    """
+    if (await receive())["type"] != "websocket.connect":
+        return
+    await send({"type": "websocket.accept"})
+    await send({"type": "websocket.close", "code": 1008, "reason": reason[:120]})
+
+
 def _header(scope, name: bytes) -> bytes | None:
     for key, value in scope.get("headers", []):
         if key == name:
@@ -56,7 +68,7 @@ class BearerAuth:
         if hmac.compare_digest(given, self.expected):
             return await self.app(scope, receive, send)
         if scope["type"] == "websocket":
-            await send({"type": "websocket.close", "code": 1008, "reason": "missing or wrong bearer token"})
+            await close_websocket(receive, send, "missing or wrong bearer token")
             return
         # The connection ends with the refusal: one without the token must not stay open to hold a place.
         await _send_json(send, 401, "missing or wrong bearer token (send Authorization: Bearer TOKEN)",

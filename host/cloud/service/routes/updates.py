@@ -15,6 +15,7 @@ router = APIRouter(prefix="/v1/maps", tags=["roadmaps"])
 async def updates(websocket: WebSocket, map_id: str):
     state = websocket.app.state.kiwi
     if not valid_map_id(map_id) or map_id not in state.store.maps:
+        await websocket.accept()  # then the close code reaches the client (before it, the handshake gets 403)
         await websocket.close(code=1008, reason=f"no map {map_id[:64]!r}")
         return
     await websocket.accept()
