@@ -203,8 +203,8 @@ def test_every_loopback_address_may_serve_without_a_token_and_the_help_says_so()
     ("\t" * 20, "only letters, digits and -._~+/"),
     ("a token with spaces in it", "only letters, digits and -._~+/"),
     ("short-7x", "at least 16 characters"),
-    ("a" * 32, "at least 8 different characters"),
-    ("abcdabcdabcdabcd", "at least 8 different characters"),
+    ("a" * 32, "at least 6 different characters"),
+    ("abcdeabcdeabcdeabcde", "at least 6 different characters"),
     ("0123456789abcdefgh", "runs"),
     ("aaaaaaaabbbbbbbbcdefghij", "runs"),
 ])
