@@ -44,6 +44,18 @@ def create_app(config: ServiceConfig) -> FastAPI:
 
     modules = [importlib.import_module(f"host.cloud.service.routes.{name}") for name in ROUTE_MODULES]
 
+    stopped = []
+
+    def stop_work() -> None:
+        """Ends the work in flight at once: called by the server on a signal, before it waits for requests."""
+        if stopped or state.precomputer is None:
+            return
+        stopped.append(True)
+        for module in modules:
+            if hasattr(module, "on_shutdown"):
+                module.on_shutdown(state)
+        state.precomputer.halt()
+
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         state.precomputer = Precomputer(state.store, config.max_concurrent_precomputes,
@@ -53,9 +65,7 @@ def create_app(config: ServiceConfig) -> FastAPI:
             if hasattr(module, "on_startup"):
                 module.on_startup(state)
         yield
-        for module in modules:
-            if hasattr(module, "on_shutdown"):
-                module.on_shutdown(state)
+        stop_work()
         await state.precomputer.stop()
 
     # /docs and /redoc from assets the service serves itself (fastapi-offline): FastAPI's own pages
@@ -63,6 +73,7 @@ def create_app(config: ServiceConfig) -> FastAPI:
     app = FastAPIOffline(title="kiwi cloud", version=API_VERSION, lifespan=lifespan,
                   description="Workspace maps, periodically precomputed roadmaps for the robots (docs/cloud.md).")
     app.state.kiwi = state
+    app.state.stop_work = stop_work
     # Only documents the scheme in the OpenAPI schema; BearerAuth below enforces it on every request.
     bearer = HTTPBearer(auto_error=False, description="required when the service was started with a token")
     for module in modules:

@@ -49,6 +49,10 @@ class GainsPool:
         loop.run_in_executor(None, pool.terminate)  # terminate() joins threads: not on the event loop
 
     def close(self) -> None:
+        """The service is stopping: every waiting request is answered now (503), the workers are killed."""
+        for future in list(self._waiting):
+            if not future.done():
+                future.set_exception(Busy("the service is shutting down; retry"))
         self.pool.terminate()
         self.pool.join()
 

@@ -135,3 +135,11 @@ class RequestTimeout:
         except asyncio.TimeoutError:
             if not started:
                 await _send_json(send, 503, f"request took longer than {self.timeout_s:g} s")
+        except asyncio.CancelledError:
+            # uvicorn cancels what still runs when a stop's grace period ends (a trickled upload, say).
+            # This is the request's own task and nothing awaits it: a 503 instead of a logged traceback.
+            if not started:
+                try:
+                    await _send_json(send, 503, "the service is shutting down; retry")
+                except Exception:  # the connection is already gone: nothing to tell
+                    pass

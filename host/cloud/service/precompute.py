@@ -55,11 +55,24 @@ class Precomputer:
         for map_id in self.store.maps:
             self.request(map_id)
 
-    async def stop(self) -> None:
+    def halt(self) -> None:
+        """Stops at once: the queue's tasks cancelled, the running roadmaps' worker processes killed.
+
+        shutdown(wait=False) alone leaves a running job to finish (up to the 60 s deadline), and the
+        interpreter's exit joins it: that is how a signalled service took more than 10 s to go.
+        ProcessPoolExecutor has no public way to stop its workers before Python 3.14, hence _processes.
+        """
         for task in self._tasks:
             task.cancel()
-        await asyncio.gather(*self._tasks, return_exceptions=True)
+        processes = list((getattr(self.pool, "_processes", None) or {}).values())
         self.pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            if process.is_alive():
+                process.terminate()
+
+    async def stop(self) -> None:
+        self.halt()
+        await asyncio.gather(*self._tasks, return_exceptions=True)
 
     def request(self, map_id: str) -> None:
         if map_id not in self.pending:

@@ -15,6 +15,10 @@ from host.cloud.service.limits import MAX_OBSTACLES, LimitError, check_world
 _SAME_OBSTACLE_M = 0.05
 
 
+class StateError(ValueError):
+    """The state directory cannot be used or holds a file that is not a map; one line."""
+
+
 @dataclass
 class RoadmapRecord:
     generation: int
@@ -54,12 +58,23 @@ class MapStore:
     maps: dict[str, MapRecord] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if self.state_dir is not None:
+        if self.state_dir is None:
+            return
+        try:
             self.state_dir.mkdir(parents=True, exist_ok=True)
-            for path in sorted(self.state_dir.glob("*.json")):
+            for path in self.state_dir.glob("*.tmp"):  # a write cut short before its rename: never the truth
+                path.unlink()
+        except OSError as exc:
+            raise StateError(f"state directory {self.state_dir}: {exc.strerror or exc}") from None
+        for path in sorted(self.state_dir.glob("*.json")):
+            try:
                 data = json.loads(path.read_text(encoding="utf-8"))
-                self.maps[data["map_id"]] = MapRecord(data["map_id"], data["version"], data["world"],
-                                                      data["planning"], data["generation"], data.get("reported", 0))
+                record = MapRecord(data["map_id"], data["version"], data["world"], data["planning"],
+                                   data["generation"], data.get("reported", 0))
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                raise StateError(f"state directory: {path} is not a map this service wrote "
+                                 f"({type(exc).__name__}: {exc})"[:300]) from None
+            self.maps[record.map_id] = record
 
     def _save(self, record: MapRecord) -> None:
         if self.state_dir is None:
@@ -68,7 +83,10 @@ class MapStore:
                 "planning": record.planning, "generation": record.generation, "reported": record.reported}
         target = self.state_dir / f"{record.map_id}.json"
         tmp = target.with_suffix(".tmp")
-        tmp.write_text(json.dumps(data), encoding="utf-8")
+        with open(tmp, "w", encoding="utf-8") as file:
+            file.write(json.dumps(data))
+            file.flush()
+            os.fsync(file.fileno())  # on disk before the rename, so a power cut cannot leave an empty map file
         os.replace(tmp, target)  # atomic: a crash leaves the old or the new file, never half of one
 
     def put(self, map_id: str, world: dict, planning: dict) -> tuple[MapRecord, bool]:
