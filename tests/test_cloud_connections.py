@@ -81,3 +81,15 @@ def test_idle_connections_beyond_the_bound_do_not_shut_out_an_authenticated_clie
 def test_a_refused_token_ends_its_connection(service):
     answer = _raw(service.port, b"GET /v1/health HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer wrong\r\n\r\n")
     assert answer.startswith(b"HTTP/1.1 401 ") and b"connection: close" in answer.lower()
+
+
+def test_pipelined_requests_on_one_connection_are_both_answered(service):
+    auth = f"Authorization: Bearer {TOKEN}\r\n".encode()
+    with socket.create_connection(("127.0.0.1", service.port), timeout=5) as sock:
+        sock.sendall(b"GET /v1/health HTTP/1.1\r\nHost: x\r\n" + auth + b"\r\nGET /v1/maps HTTP/1.1\r\nHost: x\r\n"
+                     + auth + b"\r\n")
+        answer = b""
+        deadline = time.monotonic() + 5
+        while answer.count(b"HTTP/1.1 200 ") < 2 and time.monotonic() < deadline:
+            answer += sock.recv(65536)
+    assert answer.count(b"HTTP/1.1 200 ") == 2

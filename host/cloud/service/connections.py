@@ -144,9 +144,10 @@ def guarded_protocol(limits: ConnectionLimits) -> type[H11Protocol]:
             super().data_received(data)
 
         def on_response_complete(self) -> None:
-            super().on_response_complete()
-            if not self.transport.is_closing() and self._wait_token is None:
+            # Waiting again before uvicorn reads a pipelined request, whose head then ends the wait at once.
+            if not self.transport.is_closing():
                 self._wait_for_head(fresh=False)
+            super().on_response_complete()
 
         def connection_lost(self, exc) -> None:
             self._wait_token = None

@@ -5,6 +5,7 @@ from __future__ import annotations
 import socket
 import threading
 import time
+from contextlib import ExitStack
 
 import httpx
 from websockets.sync.client import connect
@@ -26,8 +27,9 @@ class Busy:
         jobs = {"map": ("PUT", "/v1/maps/big", {"world": world, "planning": {"kind": "prm_star", "node_count": 5000}}),
                 "gains": ("POST", "/v1/gains", {"robot": load_robot().to_dict(), "controller": controller})}
         self.threads = [threading.Thread(target=self._call, args=(name, *job), daemon=True) for name, job in jobs.items()]
-        self.ws = connect(f"ws://{service.host}:{service.port}/v1/maps/two_obstacles/updates", open_timeout=5,
-                          additional_headers=service.headers())
+        self._stack = ExitStack()
+        self.ws = self._stack.enter_context(connect(f"ws://{service.host}:{service.port}/v1/maps/two_obstacles/updates",
+                                                    open_timeout=5, additional_headers=service.headers()))
         for _ in range(20):
             self.sockets.append(socket.create_connection((service.host, service.port)))
         upload = socket.create_connection((service.host, service.port))
@@ -61,6 +63,6 @@ class Busy:
     def close(self) -> None:
         for thread in self.threads:
             thread.join(10)
-        self.ws.close()
+        self._stack.close()
         for sock in self.sockets:
             sock.close()
