@@ -1,6 +1,7 @@
 """`kiwi cloud serve`: the roadmap service (HTTP + WebSocket, OpenAPI at /docs and /openapi.json)."""
 from __future__ import annotations
 
+import gc
 import os
 import re
 import sys
@@ -17,12 +18,16 @@ def add_parser(subparsers):
         description="The cloud side of the robot/cloud split (docs/cloud.md).")
     sub = parser.add_subparsers(dest="cloud_command", required=True, metavar="ACTION")
     serve = sub.add_parser("serve", help="serve the HTTP and WebSocket API",
-                           description="Serve maps and their roadmaps. Binds to 127.0.0.1 unless told otherwise; "
-                                       "any other address needs a token.")
-    serve.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+                           description="Serve maps and their roadmaps. Binds to 127.0.0.1 unless told otherwise: "
+                                       "a loopback address (127.0.0.0/8, ::1, localhost) may go without a token; "
+                                       "any other needs one.")
+    serve.add_argument("--host", default="127.0.0.1",
+                       help="address to bind (default 127.0.0.1; beyond loopback a token is required)")
     serve.add_argument("--port", type=int, default=8000, help="TCP port (default 8000)")
     serve.add_argument("--token", default=None,
-                       help="require 'Authorization: Bearer TOKEN' on every request (default: $KIWI_CLOUD_TOKEN)")
+                       help="require 'Authorization: Bearer TOKEN' on every request (default: $KIWI_CLOUD_TOKEN); "
+                            "16 or more random characters of A-Z a-z 0-9 -._~+/ (e.g. python -c "
+                            "'import secrets; print(secrets.token_urlsafe(24))')")
     serve.add_argument("--state-dir", default=None, metavar="DIR", help="keep maps here across restarts")
     serve.add_argument("--map", action="append", default=[], metavar="[ID=]WORLD",
                        help="load a scenario name or world TOML file as a map at start (repeatable)")
@@ -33,6 +38,8 @@ def add_parser(subparsers):
                        help="longest a request may take, body upload included (default 10 s)")
     serve.add_argument("--head-timeout-s", type=float, default=10.0,
                        help="a connection's request head must be complete within this (default 10 s)")
+    serve.add_argument("--idle-timeout-s", type=float, default=2.0,
+                       help="a new connection that sends nothing for this long is closed (default 2 s)")
     serve.add_argument("--inject-latency-ms", type=float, default=0.0,
                        help="test/dev: delay every response by this many ms")
     serve.add_argument("--log-level", default="info", choices=("debug", "info", "warning", "error"))
@@ -55,31 +62,35 @@ def _preload(specs: list[str]) -> tuple[tuple[str, dict], ...]:
 
 
 def run(args) -> int:
-    from host.cloud.service.config import ServiceConfig, is_loopback
+    from host.cloud.service.config import ServiceConfig, is_loopback, weak_token_reason
     from host.cloud.service.limits import LimitError
+    from host.cloud.service.store import StateError
 
+    source = "--token" if args.token is not None else "KIWI_CLOUD_TOKEN"
     token = args.token if args.token is not None else os.environ.get("KIWI_CLOUD_TOKEN") or None
+    if token is not None and (reason := weak_token_reason(token)):
+        raise CliError(f"{source}: {reason}")
     if not is_loopback(args.host) and not token:
         raise CliError(f"refusing to listen on {args.host} without a token: anyone who reaches it could change "
-                       "the maps (give --token or KIWI_CLOUD_TOKEN, or bind 127.0.0.1)")
-    if token is not None and len(token) < 16:
-        raise CliError("the token must be at least 16 characters")
+                       "the maps (give --token or KIWI_CLOUD_TOKEN, or bind a loopback address such as 127.0.0.1)")
     finite("--port", args.port, 0, 65535)
     finite("--refresh-s", args.refresh_s, 1, 86400, "s")
     finite("--max-precomputes", args.max_precomputes, 1, 16)
     finite("--inject-latency-ms", args.inject_latency_ms, 0, 10000, "ms")
     finite("--request-timeout-s", args.request_timeout_s, 0.1, 600, "s")
     finite("--head-timeout-s", args.head_timeout_s, 0.1, 600, "s")
+    finite("--idle-timeout-s", args.idle_timeout_s, 0.1, 600, "s")
     config = ServiceConfig(host=args.host, port=args.port, token=token,
                            state_dir=Path(args.state_dir) if args.state_dir else None, refresh_s=args.refresh_s,
                            inject_latency_ms=args.inject_latency_ms, request_timeout_s=args.request_timeout_s,
-                           head_timeout_s=args.head_timeout_s, max_concurrent_precomputes=args.max_precomputes,
+                           head_timeout_s=args.head_timeout_s,
+                           idle_timeout_s=args.idle_timeout_s, max_concurrent_precomputes=args.max_precomputes,
                            preload_maps=_preload(args.map))
     from host.cloud.service.server import serve
 
     try:
         serve(config, args.log_level)
-    except LimitError as exc:
+    except (LimitError, StateError) as exc:
         raise CliError(str(exc)) from None
     except KeyboardInterrupt:
         pass
@@ -87,4 +98,7 @@ def run(args) -> int:
         if exc.code:
             raise CliError(f"cannot listen on {args.host}:{args.port}") from None
     sys.stderr.write("kiwi cloud: stopped\n")
+    # The interpreter's exit would scan every object the imports left (scipy and the rest) for
+    # cycles: 0.56 s of a stop's 2 s budget, measured; frozen, it is skipped (0.04 s).
+    gc.freeze()
     return 0

@@ -30,7 +30,10 @@ def _one_line(exc: RequestValidationError) -> str:
     first = errors[0]
     where = ".".join(str(part) for part in first.get("loc", ()) if part != "body") or "body"
     more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
-    return f"{where}: {first.get('msg', 'invalid')}{more}".replace("\n", " ")
+    msg = str(first.get("msg", "invalid")).removeprefix("Value error, ")
+    # A check of a whole table (schemas.JsonTable) names the field itself and the place within it.
+    line = msg if msg.startswith(f"{where}.") else f"{where}: {msg}"
+    return f"{line}{more}".replace("\n", " ")
 
 
 def create_app(config: ServiceConfig) -> FastAPI:
@@ -41,6 +44,18 @@ def create_app(config: ServiceConfig) -> FastAPI:
 
     modules = [importlib.import_module(f"host.cloud.service.routes.{name}") for name in ROUTE_MODULES]
 
+    stopped = []
+
+    def stop_work() -> None:
+        """Ends the work in flight at once: called by the server on a signal, before it waits for requests."""
+        if stopped or state.precomputer is None:
+            return
+        stopped.append(True)
+        for module in modules:
+            if hasattr(module, "on_shutdown"):
+                module.on_shutdown(state)
+        state.precomputer.halt()
+
     @asynccontextmanager
     async def lifespan(app: FastAPI):
         state.precomputer = Precomputer(state.store, config.max_concurrent_precomputes,
@@ -50,9 +65,7 @@ def create_app(config: ServiceConfig) -> FastAPI:
             if hasattr(module, "on_startup"):
                 module.on_startup(state)
         yield
-        for module in modules:
-            if hasattr(module, "on_shutdown"):
-                module.on_shutdown(state)
+        stop_work()
         await state.precomputer.stop()
 
     # /docs and /redoc from assets the service serves itself (fastapi-offline): FastAPI's own pages
@@ -60,6 +73,7 @@ def create_app(config: ServiceConfig) -> FastAPI:
     app = FastAPIOffline(title="kiwi cloud", version=API_VERSION, lifespan=lifespan,
                   description="Workspace maps, periodically precomputed roadmaps for the robots (docs/cloud.md).")
     app.state.kiwi = state
+    app.state.stop_work = stop_work
     # Only documents the scheme in the OpenAPI schema; BearerAuth below enforces it on every request.
     bearer = HTTPBearer(auto_error=False, description="required when the service was started with a token")
     for module in modules:

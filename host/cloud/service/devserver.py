@@ -23,7 +23,10 @@ def free_port() -> int:
 class ServiceProcess:
     """start() launches the service and waits until /v1/health answers; kill() is a hard SIGKILL."""
 
-    def __init__(self, *extra_args: str, port: int | None = None, token: str | None = None):
+    def __init__(self, *extra_args: str, port: int | None = None, token: str | None = None, root: Path = ROOT,
+                 host: str = "127.0.0.1"):
+        self.root = root  # the checkout whose `host` package is served (a bench may compare two)
+        self.host = host
         self.port = port or free_port()
         self.token = token
         self.extra_args = list(extra_args)
@@ -31,19 +34,19 @@ class ServiceProcess:
 
     @property
     def url(self) -> str:
-        return f"http://127.0.0.1:{self.port}"
+        return f"http://{self.host}:{self.port}"
 
     def headers(self) -> dict:
         return {"authorization": f"Bearer {self.token}"} if self.token else {}
 
     def start(self, timeout_s: float = 20.0) -> "ServiceProcess":
-        args = [sys.executable, "-m", "host.cli", "cloud", "serve", "--port", str(self.port), "--log-level",
-                "warning", *self.extra_args]
+        args = [sys.executable, "-m", "host.cli", "cloud", "serve", "--host", self.host, "--port", str(self.port),
+                "--log-level", "warning", *self.extra_args]
         if self.token:
             args += ["--token", self.token]
         # The log goes to a file: a pipe nobody reads would fill up and stall the service.
         self.log = tempfile.TemporaryFile()
-        self.proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=self.log,
+        self.proc = subprocess.Popen(args, cwd=self.root, stdout=subprocess.DEVNULL, stderr=self.log,
                                      env={**os.environ, "PYTHONUNBUFFERED": "1"})
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -80,3 +83,24 @@ class ServiceProcess:
 
     def __exit__(self, *exc) -> None:
         self.kill()
+
+
+def child_pids(pid: int) -> list[int]:
+    """The processes whose parent is pid (the service's pool workers), from /proc."""
+    children = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            children.append(int(stat.parent.name))
+    return children
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return Path(f"/proc/{pid}/stat").exists() and " Z " not in Path(f"/proc/{pid}/stat").read_text()

@@ -14,6 +14,18 @@ async def _send_json(send, status: int, detail: str, headers: list | None = None
     await send({"type": "http.response.body", "body": body})
 
 
+async def close_websocket(receive, send, reason: str) -> None:
+    """Accepts, then closes with 1008 (policy violation), as docs/cloud.md says.
+
+    Closing before the accept would refuse the handshake with HTTP 403 instead, which a browser's
+    WebSocket reports as a bare error without any reason; after the accept the client reads the code.
+    """
+    if (await receive())["type"] != "websocket.connect":
+        return
+    await send({"type": "websocket.accept"})
+    await send({"type": "websocket.close", "code": 1008, "reason": reason[:120]})
+
+
 def _header(scope, name: bytes) -> bytes | None:
     for key, value in scope.get("headers", []):
         if key == name:
@@ -56,10 +68,11 @@ class BearerAuth:
         if hmac.compare_digest(given, self.expected):
             return await self.app(scope, receive, send)
         if scope["type"] == "websocket":
-            await send({"type": "websocket.close", "code": 1008, "reason": "missing or wrong bearer token"})
+            await close_websocket(receive, send, "missing or wrong bearer token")
             return
+        # The connection ends with the refusal: one without the token must not stay open to hold a place.
         await _send_json(send, 401, "missing or wrong bearer token (send Authorization: Bearer TOKEN)",
-                         [(b"www-authenticate", b"Bearer")])
+                         [(b"www-authenticate", b"Bearer"), (b"connection", b"close")])
 
 
 class BodyLimit:
@@ -122,3 +135,11 @@ class RequestTimeout:
         except asyncio.TimeoutError:
             if not started:
                 await _send_json(send, 503, f"request took longer than {self.timeout_s:g} s")
+        except asyncio.CancelledError:
+            # uvicorn cancels what still runs when a stop's grace period ends (a trickled upload, say).
+            # This is the request's own task and nothing awaits it: a 503 instead of a logged traceback.
+            if not started:
+                try:
+                    await _send_json(send, 503, "the service is shutting down; retry")
+                except Exception:  # the connection is already gone: nothing to tell
+                    pass

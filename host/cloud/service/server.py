@@ -1,51 +1,47 @@
-"""Running the app under uvicorn, with a deadline for request heads (slowloris) and bounded connections."""
+"""Running the app under uvicorn, with the connection limits of connections.py (head size, deadlines, floods)."""
 from __future__ import annotations
 
 import asyncio
 import logging
+import signal
 
 import uvicorn
-from uvicorn.protocols.http.h11_impl import H11Protocol
 
 from host.cloud.service.app import create_app
 from host.cloud.service.config import ServiceConfig
+from host.cloud.service.connections import ConnectionLimits, guarded_protocol
 
-
-def head_timeout_protocol(timeout_s: float) -> type[H11Protocol]:
-    """uvicorn's h11 protocol that closes a connection whose request head is not complete in timeout_s.
-
-    uvicorn only times out idle keep-alive connections; a client that trickles a header byte by byte
-    would otherwise hold its connection (and a place under limit_concurrency) for ever.
-    """
-
-    class HeadTimeoutProtocol(H11Protocol):
-        def connection_made(self, transport) -> None:
-            super().connection_made(transport)
-            self._arm_head_timer()
-
-        def on_response_complete(self) -> None:
-            super().on_response_complete()
-            self._arm_head_timer()
-
-        def _arm_head_timer(self) -> None:
-            cycle = self.cycle
-            self.loop.call_later(timeout_s, self._head_deadline, cycle)
-
-        def _head_deadline(self, cycle_when_armed) -> None:
-            # No new request began since the timer was armed: the head never arrived.
-            if self.cycle is cycle_when_armed and not self.transport.is_closing():
-                self.transport.close()
-
-    return HeadTimeoutProtocol
+# Time a request in flight gets to finish once a signal came (the target is a stop within 2 s).
+GRACE_S = 1.0
 
 
 def uvicorn_config(config: ServiceConfig, log_level: str = "info") -> uvicorn.Config:
     return uvicorn.Config(
         create_app(config), host=config.host, port=config.port, log_level=log_level,
-        http=head_timeout_protocol(config.head_timeout_s), ws="websockets-sansio",
+        http=guarded_protocol(ConnectionLimits(
+            max_head_bytes=config.max_head_bytes, head_timeout_s=config.head_timeout_s,
+            idle_timeout_s=config.idle_timeout_s, max_waiting_per_address=config.max_waiting_per_address,
+            max_waiting=config.max_waiting)), ws="websockets-sansio",
         limit_concurrency=config.max_connections, timeout_keep_alive=5,
-        h11_max_incomplete_event_size=16 * 1024, ws_max_size=64 * 1024, timeout_graceful_shutdown=2,
-        access_log=False)
+        h11_max_incomplete_event_size=config.max_head_bytes, ws_max_size=64 * 1024,
+        timeout_graceful_shutdown=GRACE_S, access_log=False)
+
+
+class StoppingServer(uvicorn.Server):
+    """uvicorn's server that, on a signal, ends the app's work in flight before waiting for its requests.
+
+    uvicorn waits up to timeout_graceful_shutdown for requests, then cancels them (a traceback in
+    the log), and only then runs the app's shutdown; a request waiting for a gain synthesis would
+    hold the whole grace period. Ending the work first answers such requests with 503 at once.
+    """
+
+    def __init__(self, config: uvicorn.Config, stop_work):
+        super().__init__(config)
+        self.stop_work = stop_work
+
+    async def shutdown(self, sockets=None) -> None:
+        self.stop_work()
+        await super().shutdown(sockets)
 
 
 def serve(config: ServiceConfig, log_level: str = "info") -> None:
@@ -54,5 +50,11 @@ def serve(config: ServiceConfig, log_level: str = "info") -> None:
     logger = logging.getLogger("kiwi.cloud")
     logger.addHandler(handler)
     logger.setLevel(log_level.upper())
-    server = uvicorn.Server(uvicorn_config(config, log_level))
-    asyncio.run(server.serve())
+    server_config = uvicorn_config(config, log_level)
+    # uvicorn re-raises the signal it stopped for once it is done; SIGTERM's default would then kill
+    # the process before the interpreter's exit and the CLI's last line. Ignored then: the work is done.
+    previous = signal.signal(signal.SIGTERM, lambda *_: None)
+    try:
+        asyncio.run(StoppingServer(server_config, server_config.app.state.stop_work).serve())
+    finally:
+        signal.signal(signal.SIGTERM, previous)
