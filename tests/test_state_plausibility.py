@@ -102,6 +102,17 @@ def test_invented_frames_in_a_valid_stream_never_move_the_clock_or_odometry(forg
     assert link.stats.lost_states == 0 and link.stats.rejected_states == len(stream) - len(frames)
 
 
+def test_a_frame_too_far_ahead_is_rejected_though_it_keeps_the_schedule():
+    """200 periods (3.0 s) after the last, counts unchanged: on the schedule and within the
+    wheels' reach, but beyond the half wrap the host's clock can tell apart: rejected."""
+    states, frames = genuine(40)
+    ticks, counts = states[19]
+    far = state_frame(7, ticks + 200 * PERIOD_TICKS, counts)
+    samples, link = replay(frames[:20] + [far] + frames[20:])
+    assert len(samples) == 40 and max(b.t_mcu_s - a.t_mcu_s for a, b in zip(samples, samples[1:])) < 0.016
+    assert link.summary()["rejected_by_time"] == 1
+
+
 def test_a_reset_mcu_is_followed_after_a_few_consistent_frames_and_said():
     before, frames = genuine(20)
     after, restarted = genuine(20, start_ticks=3, start_counts=(0, 0, 0))

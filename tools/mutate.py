@@ -81,7 +81,7 @@ def _command(tests: tuple[str, ...]) -> list[list[str]]:
     if "native" in tests:
         commands.append(["make", "-s", "firmware-test"])
     if pytest_args:
-        commands.append([python, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *pytest_args])
+        commands.append([python, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", "--hypothesis-seed=0", *pytest_args])
     return commands
 
 
