@@ -121,8 +121,8 @@ fil: deps $(FIL_BIN)
 # tests/test_platformio_build.py then compares these images with the Makefile's (docs/firmware.md).
 
 # The platform sources (platform-atmelavr v5.2.0, platform-native v1.2.1) live outside the tree.
-# Beside the checkout, or the machine's shared folder when the checkout is elsewhere (a CI clone).
-PIO_PLATFORMS ?= $(firstword $(wildcard $(CURDIR)/../shared/platformio /work/shared/platformio) ../shared/platformio)
+# Beside the checkout where there is a copy, else the trimmed copy in the tree (tools/pio-platforms/README.md).
+PIO_PLATFORMS ?= $(firstword $(patsubst %/platform-atmelavr,%,$(wildcard $(CURDIR)/../shared/platformio/platform-atmelavr)) tools/pio-platforms)
 PIO_OFFLINE := $(VPY) tools/pio_offline.py --core $(BUILD)/pio-core --platforms $(PIO_PLATFORMS)
 
 .PHONY: pio-test pio-clean

@@ -3,7 +3,7 @@
 Usage: python tools/pio_offline.py [--core DIR] [--platforms DIR] [PIO ARGS...]
   sets up (once; a second call only checks a stamp) a PlatformIO core folder, by default
   build/pio-core, whose packages are links to local folders: the atmelavr and native platform
-  sources (../shared/platformio/ by default), Debian's avr-gcc, Arduino AVR core, avrdude and
+  sources (../shared/platformio/ where it is, else the trimmed copy in tools/pio-platforms/), Debian's avr-gcc, Arduino AVR core, avrdude and
   doctest, and SCons from PyPI. Then, given PIO ARGS, runs `pio PIO ARGS` against that core
   with every proxy pointed at a local trap: any attempt to reach the network is reported and
   fails the run. platformio.ini is untouched, so with internet `pio` works the normal way.
@@ -89,7 +89,8 @@ def _made_from(core: pathlib.Path) -> pathlib.Path:
     try:
         return pathlib.Path(json.loads((core / STAMP).read_text())["platforms"])
     except (OSError, ValueError, KeyError):
-        return ROOT.parent / "shared" / "platformio"
+        beside = ROOT.parent / "shared" / "platformio"
+        return beside if (beside / "platform-atmelavr").is_dir() else ROOT / "tools" / "pio-platforms"
 
 
 def _digest(paths) -> str:
@@ -112,7 +113,7 @@ def main(argv=None) -> int:
                         help="PlatformIO core folder to make (default build/pio-core)")
     parser.add_argument("--platforms", type=pathlib.Path, default=None,
                         help="folder holding platform-atmelavr and platform-native (default: the one the core "
-                             "was made from, else ../shared/platformio)")
+                             "was made from, else ../shared/platformio, else tools/pio-platforms)")
     parser.add_argument("pio_args", nargs=argparse.REMAINDER, help="arguments of pio, e.g. run -e native")
     args = parser.parse_args(argv)
     core = args.core.resolve()
