@@ -71,7 +71,8 @@ def run(args) -> int:
     from host.eval.table import aggregate, format_table, plot_paths, ratio_lines
     from host.robot import load_robot
 
-    controllers = _pick(args.controllers, ("fapc", "fapc-nopredict", "fapc-noadapt", "pid", "pdc", "open"), "controller")
+    controllers = _pick(args.controllers, ("fapc", "fapc-nopredict", "fapc-noadapt", "pid", "pdc", "mpc", "open"),
+                        "controller")
     scenarios = _pick(args.scenarios, list(SCENARIOS), "scenario")
     disturbances = _pick(args.disturbances, list(DISTURBANCES), "disturbance")
     if not 1 <= args.seeds <= 50 or not 1 <= args.jobs <= 16:

@@ -22,7 +22,7 @@ def add_parser(subparsers):
     parser.add_argument("--trajectory", default=None, metavar="FILE|line|ellipse|figure8",
                         help="a built-in name or a CSV/JSON file of drawn points (default line; with --cloud "
                              "and --route roadmap: route to its end instead of the map's goal)")
-    parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc", "open", "fapc-nopredict",
+    parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc", "mpc", "open", "fapc-nopredict",
                                                                  "fapc-noadapt"])
     parser.add_argument("--speed", type=float, default=None, metavar="M_S", help="cruise speed (default 0.3)")
     parser.add_argument("--controller-config", default=None, metavar="FILE", help="default config/controller.toml")

@@ -41,10 +41,16 @@ _RANGES = {
     "pid.kp": (0.0, 100.0, ""), "pid.ki": (0.0, 1000.0, "1/s"), "pid.kd": (0.0, 10.0, "s"),
     "pid.integral_limit": (0.0, 1.0, ""),
     "pdc.decay_rate": (0.0, 100.0, "1/s"),
+    # The disturbance state's intensity above 0: at 0 the bias stays at 0 and the MPC is no
+    # longer offset-free.
+    "mpc.horizon_steps": (2, 100, "steps"), "mpc.move_weight": (0.0, 100.0, "(m/s)^2"),
+    "mpc.disturbance_noise_m_s3": (0.01, 100.0, "m/s^3"), "mpc.max_iterations": (10, 10000, ""),
+    "mpc.tolerance": (1e-7, 1e-2, ""),
     "estimation.learn_noise_s": (0.0, 60.0, "s"), "estimation.start_offset_window_s": (0.0, 5.0, "s"),
     "estimation.bias_noise_m_s3": (0.0, 100.0, "m/s^3"),
 }
 _LISTS = {"fuzzy.centers"}
+_INTEGERS = {"mpc.horizon_steps", "mpc.max_iterations"}
 _BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling"}
 
 # The other tables' ranges and switches live beside the code they configure; checked here, at load.
@@ -104,6 +110,8 @@ def config_from_dict(data: dict, source: str = "<dict>") -> ControllerConfig:
             raise ControllerConfigError(f"{source}: {key} = {value!r} must be a finite number")
         if not low <= value <= high:
             raise ControllerConfigError(f"{source}: {key} = {value:g} is out of range {low:g}-{high:g} {unit}".rstrip())
+        if key in _INTEGERS and value != int(value):
+            raise ControllerConfigError(f"{source}: {key} = {value:g} must be a whole number")
         flat[key] = float(value)
     for key in _ALL_BOOLS:
         if not isinstance(flat[key], bool):
