@@ -72,7 +72,7 @@ class SpeedPlanQp:
         shifted = self._shifted()
         self.solver.update(q=self._linear(v0, d, r, u_prev))
         self.solver.warm_start(x=shifted)
-        result = self.solver.solve()
+        result = self.solver.solve(raise_error=False)  # a failed solve is the fallback's, below
         converged = result.info.status_val in (int(s) for s in _ACCEPTED) and result.x is not None
         if converged:
             self.plan = np.clip(result.x, -self.bound, self.bound)
