@@ -17,16 +17,17 @@ from host.robot import load_robot  # noqa: E402
 
 def main():
     robot, cfg = load_robot(), load_controller_config()
-    for controller in ("fapc", "pid", "pdc", "open"):
+    for controller in ("fapc", "pid", "pdc", "mpc", "open"):
         steps = []
         for scenario in ("line", "ellipse", "figure8"):
             _, record, _ = run_case(controller, scenario, "combined-40%", robot, cfg)
             steps += record.step_us
         steps.sort()
         q = lambda f: steps[min(len(steps) - 1, int(f * len(steps)))]  # noqa: E731
-        print(f"{controller:5} step: median {statistics.median(steps):6.1f} us, p95 {q(0.95):6.1f} us, "
+        target = 200 if controller == "fapc" else 1000  # issue 24: FAPC as before, every baseline <= 1 ms
+        print(f"{controller:5} step: median {statistics.median(steps):6.1f} us, p95 {q(0.95):6.1f} us, p99 {q(0.99):6.1f} us, "
               f"max {steps[-1]:7.1f} us over {len(steps)} steps "
-              f"({100 * statistics.median(steps) / 15000:.2f}% of the 15 ms period; target <= 200 us median)")
+              f"({100 * statistics.median(steps) / 15000:.2f}% of the 15 ms period; target <= {target} us median)")
 
 
 if __name__ == "__main__":
