@@ -56,4 +56,4 @@ DISTURBANCES = {d.name: d for d in [
     Disturbance("no-slip+40%", {"gain": 1.4, **_ALL_BUT_SLIP}),
 ]}
 
-CONTROLLERS = ("fapc", "pid", "pdc", "open")  # what kiwi eval compares by default (host/control/controllers.py)
+CONTROLLERS = ("fapc", "pid", "pdc", "mpc", "open")  # what kiwi eval compares by default (host/control/controllers.py)
