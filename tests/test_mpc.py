@@ -88,7 +88,7 @@ def _rms_cm(controller: str, disturbance: str) -> float:
 
 
 def test_on_the_emulator_the_weak_motor_ellipse_is_tracked_better_than_by_the_pid():
-    """Measured on seed 1: MPC 0.42 cm, PID 1.15 cm, open loop 24.9 cm."""
+    """Measured on seed 1 (open floor): MPC 0.32 cm (0.42 with the reference held over the horizon), PID 1.15 cm, open loop 24.9 cm."""
     mpc = _rms_cm("mpc", "gain-40%")
     assert mpc < 0.05 * _rms_cm("open", "gain-40%")
     assert mpc < 0.7 * _rms_cm("pid", "gain-40%")

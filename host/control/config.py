@@ -51,7 +51,7 @@ _RANGES = {
 }
 _LISTS = {"fuzzy.centers"}
 _INTEGERS = {"mpc.horizon_steps", "mpc.max_iterations"}
-_BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling"}
+_BOOLS = {"prediction.enabled", "outer.time_scaling", "outer.feasible_time_scaling", "mpc.preview"}
 
 # The other tables' ranges and switches live beside the code they configure; checked here, at load.
 _PACKAGE_TABLES = {"localization": localization_config, "avoidance": planner_config}

@@ -15,12 +15,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from host.control.base import Command, Measurement, ReferenceFn, to_map
 from host.control.mpc_qp import SpeedPlanQp
 from host.control.nominal_loop import NominalWheelController
+from host.control.outer_loop import wheel_speeds_of
 from host.control.wheel_bank import WheelBank
 from host.control.wheel_model import actuate
 
+PREVIEW_SAMPLES = 5  # trajectory samples over the horizon, interpolated between: the path bends over
+                     # tenths of a second, and 20 evaluations a cycle would cost more than the solve
 AT_BOUND = 1e-3  # a planned move this close to its bound is saturated (the outer loop's anti-windup)
 
 
@@ -44,6 +49,21 @@ class MpcController(NominalWheelController):
         self.qp = SpeedPlanQp(a_d, b_d, int(cfg["mpc.horizon_steps"]), 3, self.u_max, cfg["mpc.move_weight"],
                               int(cfg["mpc.max_iterations"]), cfg["mpc.tolerance"])
         self.u_prev = [0.0, 0.0, 0.0]
+        self.preview = cfg["mpc.preview"]
+        self.dt_s = robot.link.telemetry_period_s
+        self._steps = np.arange(1, self.qp.n + 1)
+        self._knots = np.linspace(0, self.qp.n, PREVIEW_SAMPLES)
+
+    def _previewed(self, reference: ReferenceFn, t0_s: float, v_ref):
+        """Each wheel's reference over the horizon: the outer loop's, plus how the trajectory's own
+        wheel speeds change ahead of t0 (its feedforward through the Jacobian)."""
+        rows = self.outer._rows
+        ahead = []
+        for k in self._knots:
+            p = reference(t0_s + k * self.dt_s)
+            ahead.append(wheel_speeds_of(rows, p.heading_rad, p.vx_m_s, p.vy_m_s, p.wz_rad_s))
+        ahead = np.array(ahead)
+        return [v + np.interp(self._steps, self._knots, ahead[:, i] - ahead[0, i]) for i, v in enumerate(v_ref)]
 
     def reset(self, m: Measurement) -> None:
         self.bank.reset(m.t_s, m.travel_m, m.pose)
@@ -57,7 +77,8 @@ class MpcController(NominalWheelController):
         ref = reference(m.t_s + m.delay_s)
         v_ref, factor = self.outer.wheel_speeds(to_map(m.correction, pose_pred), ref, m.dt_s, self.saturated)
         d = [obs.w * self._g for obs in self.bank.observers]
-        moves, converged = self.qp.solve(v_pred, d, v_ref, self.u_prev)
+        plan_ref = self._previewed(reference, m.t_s + m.delay_s, v_ref) if self.preview else v_ref
+        moves, converged = self.qp.solve(v_pred, d, plan_ref, self.u_prev)
         commands, linear, clipped = actuate(moves, (self.nominal.dead_zone,) * 3)
         saturated = clipped or factor < 1.0 or any(abs(u) >= self.u_max - AT_BOUND for u in moves)
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))

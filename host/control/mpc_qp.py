@@ -2,7 +2,7 @@
 
 Each wheel's discretised model v_{k+1} = A v_k + B u_k + d, with d a constant disturbance over the
 horizon, gives v = phi v_0 + psi d + Gamma u for the plan u_0..u_{N-1}. The cost
-sum_k q (v_k - r)^2 + rho (u_k - u_{k-1})^2 has a Hessian that depends on the model only, so P
+sum_k (v_k - r_k)^2 + rho (u_k - u_{k-1})^2 has a Hessian that depends on the model only, so P
 and the constraint matrix (the identity: bounds on u) are set up once; each step changes only
 the linear term (from v_0, d, r and the last command) through OSQP's update(), and the solver
 starts from the last plan shifted by one step. The wheels are stacked into one problem (one
@@ -39,7 +39,7 @@ class SpeedPlanQp:
         moves = sparse.eye(horizon) - sparse.eye(horizon, k=-1)  # D u - e_0 u_prev: the moves
         hessian = gamma.T @ gamma + move_weight * (moves.T @ moves).toarray()
         # The linear term's pieces: (1/2)x'Px + q'x with q = G'(phi v0 + psi d - r) - rho e_0 u_prev.
-        self._g_phi, self._g_psi, self._g_one = gamma.T @ phi, gamma.T @ psi, gamma.T @ np.ones(horizon)
+        self._g_phi, self._g_psi, self._g_t = gamma.T @ phi, gamma.T @ psi, gamma.T.copy()
         self._rho = move_weight
         p = sparse.triu(sparse.block_diag([hessian] * wheels), format="csc")
         size = horizon * wheels
@@ -57,7 +57,7 @@ class SpeedPlanQp:
     def _linear(self, v0, d, r, u_prev) -> np.ndarray:
         q = np.empty(self.n * self.wheels)
         for i in range(self.wheels):
-            block = v0[i] * self._g_phi + d[i] * self._g_psi - r[i] * self._g_one
+            block = v0[i] * self._g_phi + d[i] * self._g_psi - self._g_t @ np.broadcast_to(r[i], self.n)
             block[0] -= self._rho * u_prev[i]
             q[i * self.n:(i + 1) * self.n] = block
         return q
@@ -67,8 +67,9 @@ class SpeedPlanQp:
         return np.hstack([plans[:, 1:], plans[:, -1:]]).ravel()
 
     def solve(self, v0, d, r, u_prev):
-        """First moves of the wheels' plans from speeds v0, disturbances d (m/s per step), held
-        references r and the commands acting before; returns (moves, converged)."""
+        """First moves of the wheels' plans from speeds v0, disturbances d (m/s per step), references
+        r (each a number held over the horizon, or its N values at steps 1..N) and the commands
+        acting before; returns (moves, converged)."""
         shifted = self._shifted()
         self.solver.update(q=self._linear(v0, d, r, u_prev))
         self.solver.warm_start(x=shifted)
