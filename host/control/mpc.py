@@ -51,19 +51,21 @@ class MpcController(NominalWheelController):
         self.u_prev = [0.0, 0.0, 0.0]
         self.preview = cfg["mpc.preview"]
         self.dt_s = robot.link.telemetry_period_s
-        self._steps = np.arange(1, self.qp.n + 1)
-        self._knots = np.linspace(0, self.qp.n, PREVIEW_SAMPLES)
+        self._rows = tuple(tuple(float(v) for v in row) for row in self.kin.body_jacobian)
+        # Linear interpolation from the trajectory's samples to the plan's steps 1..N, as one matrix.
+        knots = np.linspace(0.0, self.qp.n, PREVIEW_SAMPLES)
+        self._knot_times = knots * self.dt_s
+        self._interpolate = np.array([np.interp(k, knots, np.eye(PREVIEW_SAMPLES)[j])
+                                      for k in range(1, self.qp.n + 1) for j in range(PREVIEW_SAMPLES)]
+                                     ).reshape(self.qp.n, PREVIEW_SAMPLES)
 
-    def _previewed(self, reference: ReferenceFn, t0_s: float, v_ref):
-        """Each wheel's reference over the horizon: the outer loop's, plus how the trajectory's own
-        wheel speeds change ahead of t0 (its feedforward through the Jacobian)."""
-        rows = self.outer._rows
-        ahead = []
-        for k in self._knots:
-            p = reference(t0_s + k * self.dt_s)
-            ahead.append(wheel_speeds_of(rows, p.heading_rad, p.vx_m_s, p.vy_m_s, p.wz_rad_s))
-        ahead = np.array(ahead)
-        return [v + np.interp(self._steps, self._knots, ahead[:, i] - ahead[0, i]) for i, v in enumerate(v_ref)]
+    def _previewed(self, reference: ReferenceFn, t0_s: float, v_ref) -> np.ndarray:
+        """Each wheel's reference over the horizon (3 x N): the outer loop's, plus how the
+        trajectory's own wheel speeds change ahead of t0 (its feedforward through the Jacobian)."""
+        rows = self._rows
+        ahead = np.array([wheel_speeds_of(rows, p.heading_rad, p.vx_m_s, p.vy_m_s, p.wz_rad_s)
+                          for p in (reference(t0_s + t) for t in self._knot_times)])
+        return np.asarray(v_ref)[:, None] + (self._interpolate @ (ahead - ahead[0])).T
 
     def reset(self, m: Measurement) -> None:
         self.bank.reset(m.t_s, m.travel_m, m.pose)

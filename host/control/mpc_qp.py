@@ -39,7 +39,7 @@ class SpeedPlanQp:
         moves = sparse.eye(horizon) - sparse.eye(horizon, k=-1)  # D u - e_0 u_prev: the moves
         hessian = gamma.T @ gamma + move_weight * (moves.T @ moves).toarray()
         # The linear term's pieces: (1/2)x'Px + q'x with q = G'(phi v0 + psi d - r) - rho e_0 u_prev.
-        self._g_phi, self._g_psi, self._g_t = gamma.T @ phi, gamma.T @ psi, gamma.T.copy()
+        self._g_phi, self._g_psi, self._gamma = gamma.T @ phi, gamma.T @ psi, gamma
         self._rho = move_weight
         p = sparse.triu(sparse.block_diag([hessian] * wheels), format="csc")
         size = horizon * wheels
@@ -55,12 +55,11 @@ class SpeedPlanQp:
         self.plan = np.zeros(self.n * self.wheels)
 
     def _linear(self, v0, d, r, u_prev) -> np.ndarray:
-        q = np.empty(self.n * self.wheels)
-        for i in range(self.wheels):
-            block = v0[i] * self._g_phi + d[i] * self._g_psi - self._g_t @ np.broadcast_to(r[i], self.n)
-            block[0] -= self._rho * u_prev[i]
-            q[i * self.n:(i + 1) * self.n] = block
-        return q
+        refs = np.broadcast_to(np.asarray(r, dtype=float).reshape(self.wheels, -1), (self.wheels, self.n))
+        q = (np.multiply.outer(np.asarray(v0, dtype=float), self._g_phi)
+             + np.multiply.outer(np.asarray(d, dtype=float), self._g_psi) - refs @ self._gamma)
+        q[:, 0] -= self._rho * np.asarray(u_prev, dtype=float)
+        return q.ravel()
 
     def _shifted(self) -> np.ndarray:
         plans = self.plan.reshape(self.wheels, self.n)
