@@ -7,9 +7,11 @@ augmented-state observer of offset-free MPC, Pannocchia and Rawlings 2003), held
 the horizon: a gain or load error shows in it, and the plan reaches the reference despite it.
 The link delay is taken out as FAPC does it: the speeds and the pose are predicted to the instant
 the command takes effect, through the commands already on their way and the same model with its
-bias; the plan starts there. The outer loop's wheel speed reference (for that instant) is held
-over the horizon: the loop is stateful (integrals, rate limit), and calling it ahead would move
-its state. Bounds: |u| <= 1 - dead zone, what actuate() can send beyond the dead zone unclipped.
+bias; the plan starts there. Over the horizon the outer loop's wheel speed reference (for that
+instant) moves on as the trajectory's own wheel speeds do (`mpc.preview`; else it is held): the
+loop itself is not called ahead, as it holds state (integrals, rate limit) that calling it would
+move. The plan's grid is the telemetry period, the samples' nominal spacing. Bounds:
+|u| <= 1 - dead zone, what actuate() can send beyond the nominal dead zone unclipped.
 """
 from __future__ import annotations
 
@@ -59,13 +61,14 @@ class MpcController(NominalWheelController):
                                       for k in range(1, self.qp.n + 1) for j in range(PREVIEW_SAMPLES)]
                                      ).reshape(self.qp.n, PREVIEW_SAMPLES)
 
-    def _previewed(self, reference: ReferenceFn, t0_s: float, v_ref) -> np.ndarray:
+    def _previewed(self, reference: ReferenceFn, t0_s: float, v_ref, factor: float) -> np.ndarray:
         """Each wheel's reference over the horizon (3 x N): the outer loop's, plus how the
-        trajectory's own wheel speeds change ahead of t0 (its feedforward through the Jacobian)."""
+        trajectory's own wheel speeds change ahead of t0 (its feedforward through the Jacobian),
+        scaled by the outer loop's saturation factor as its references are."""
         rows = self._rows
         ahead = np.array([wheel_speeds_of(rows, p.heading_rad, p.vx_m_s, p.vy_m_s, p.wz_rad_s)
                           for p in (reference(t0_s + t) for t in self._knot_times)])
-        return np.asarray(v_ref)[:, None] + (self._interpolate @ (ahead - ahead[0])).T
+        return np.asarray(v_ref)[:, None] + factor * (self._interpolate @ (ahead - ahead[0])).T
 
     def reset(self, m: Measurement) -> None:
         self.bank.reset(m.t_s, m.travel_m, m.pose)
@@ -79,7 +82,7 @@ class MpcController(NominalWheelController):
         ref = reference(m.t_s + m.delay_s)
         v_ref, factor = self.outer.wheel_speeds(to_map(m.correction, pose_pred), ref, m.dt_s, self.saturated)
         d = [obs.w * self._g for obs in self.bank.observers]
-        plan_ref = self._previewed(reference, m.t_s + m.delay_s, v_ref) if self.preview else v_ref
+        plan_ref = self._previewed(reference, m.t_s + m.delay_s, v_ref, factor) if self.preview else v_ref
         moves, converged = self.qp.solve(v_pred, d, plan_ref, self.u_prev)
         commands, linear, clipped = actuate(moves, (self.nominal.dead_zone,) * 3)
         saturated = clipped or factor < 1.0 or any(abs(u) >= self.u_max - AT_BOUND for u in moves)
