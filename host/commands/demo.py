@@ -42,7 +42,7 @@ def add_parser(subparsers):
                         help="localize the pose against the world's walls by the sonars (docs/localization.md): "
                              "what the wheel slip leaves of the odometry is corrected; without --world, the same "
                              "track and obstacles in a walled 6.5 m x 3 m room (scenarios/two_obstacles_lab.toml)")
-    parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc"])
+    parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc", "mpc"])
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--out", default="out/demo", help="directory for demo.png and demo.json")
     parser.set_defaults(func=run)
