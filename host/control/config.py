@@ -41,6 +41,9 @@ _RANGES = {
     "pid.kp": (0.0, 100.0, ""), "pid.ki": (0.0, 1000.0, "1/s"), "pid.kd": (0.0, 10.0, "s"),
     "pid.integral_limit": (0.0, 1.0, ""),
     "pdc.decay_rate": (0.0, 100.0, "1/s"),
+    "mrac.gamma": (0.0, 1e4, ""), "mrac.time_constant_s": (0.005, 5.0, "s"), "mrac.sigma": (0.0, 100.0, "1/s"),
+    "mrac.b_min_fraction": (0.01, 1.0, ""), "mrac.b_max_fraction": (1.0, 100.0, ""),
+    "mrac.a_min_fraction": (0.0, 1.0, ""), "mrac.a_max_fraction": (1.0, 100.0, ""),
     "estimation.learn_noise_s": (0.0, 60.0, "s"), "estimation.start_offset_window_s": (0.0, 5.0, "s"),
     "estimation.bias_noise_m_s3": (0.0, 100.0, "m/s^3"),
 }

@@ -1,7 +1,7 @@
 """Every controller by name: what `kiwi run`, `kiwi demo`, `kiwi eval` and the cloud's robot run build."""
 from __future__ import annotations
 
-CONTROLLER_NAMES = ("fapc", "fapc-nopredict", "fapc-noadapt", "pid", "pdc", "open")
+CONTROLLER_NAMES = ("fapc", "fapc-nopredict", "fapc-noadapt", "pid", "pdc", "mrac", "open")
 
 
 class UnknownController(ValueError):
@@ -11,6 +11,7 @@ class UnknownController(ValueError):
 def make_controller(name: str, robot, cfg, pdc_gains=None):
     """A fresh controller; pdc_gains: the PDC's gains if already synthesized (else it solves its LMIs)."""
     from host.control.fapc import Fapc
+    from host.control.mrac import MracController
     from host.control.open_loop import OpenLoopController
     from host.control.pdc import PdcController
     from host.control.pid import PidController
@@ -25,6 +26,8 @@ def make_controller(name: str, robot, cfg, pdc_gains=None):
         return PidController(robot, cfg)
     if name == "pdc":
         return PdcController(robot, cfg, pdc_gains)
+    if name == "mrac":
+        return MracController(robot, cfg)
     if name == "open":
         return OpenLoopController(robot, cfg)
     raise UnknownController(f"unknown controller {name!r}; known: {', '.join(CONTROLLER_NAMES)}")
