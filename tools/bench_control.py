@@ -17,7 +17,7 @@ from host.robot import load_robot  # noqa: E402
 
 def main():
     robot, cfg = load_robot(), load_controller_config()
-    for controller in ("fapc", "pid", "pdc", "open"):
+    for controller in ("fapc", "pid", "pdc", "mrac", "open"):
         steps = []
         for scenario in ("line", "ellipse", "figure8"):
             _, record, _ = run_case(controller, scenario, "combined-40%", robot, cfg)
