@@ -11,6 +11,7 @@ MAX_SEED = 2**31 - 1  # the emulator's seed is any non-negative int; kept within
 
 
 def add_parser(subparsers):
+    from host.control.controllers import CONTROLLER_NAMES
     from host.eval.cases import CONTROLLERS, DISTURBANCES, SCENARIOS
 
     parser = subparsers.add_parser(
@@ -19,7 +20,7 @@ def add_parser(subparsers):
                     "emulator, and print one table (RMS and max cross-track error against the ground truth, final "
                     "error, time, control effort, saturated samples, controller step time).")
     parser.add_argument("--controllers", default=",".join(CONTROLLERS),
-                        help=f"comma-separated (default {','.join(CONTROLLERS)}; also fapc-nopredict, fapc-noadapt)")
+                        help=f"comma-separated of {', '.join(CONTROLLER_NAMES)} (default {','.join(CONTROLLERS)})")
     parser.add_argument("--scenarios", default=",".join(SCENARIOS), help=f"comma-separated of {', '.join(SCENARIOS)}")
     parser.add_argument("--disturbances", default=",".join(DISTURBANCES),
                         help=f"comma-separated of {', '.join(DISTURBANCES)}".replace("%", "%%"))
@@ -68,10 +69,11 @@ def run(args) -> int:
     from host.control.pdc import synthesize
     from host.eval.cases import DISTURBANCES, SCENARIOS
     from host.eval.runner import world_map
+    from host.control.controllers import CONTROLLER_NAMES
     from host.eval.table import aggregate, format_table, plot_paths, ratio_lines
     from host.robot import load_robot
 
-    controllers = _pick(args.controllers, ("fapc", "fapc-nopredict", "fapc-noadapt", "pid", "pdc", "open"), "controller")
+    controllers = _pick(args.controllers, CONTROLLER_NAMES, "controller")
     scenarios = _pick(args.scenarios, list(SCENARIOS), "scenario")
     disturbances = _pick(args.disturbances, list(DISTURBANCES), "disturbance")
     if not 1 <= args.seeds <= 50 or not 1 <= args.jobs <= 16:

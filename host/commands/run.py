@@ -10,6 +10,7 @@ from host.commands import CliError
 from host.commands.common import (Progress, add_port_options, check_link_options, finite, load_world_option,
                                   output_file)
 from host.commands.outcome import finish, report_lines, warn_blocked
+from host.control.controllers import CONTROLLER_NAMES
 from host.run.spec import CLOUD_WAIT_RANGE_S, MIN_SPEED_M_S, within
 
 
@@ -22,8 +23,7 @@ def add_parser(subparsers):
     parser.add_argument("--trajectory", default=None, metavar="FILE|line|ellipse|figure8",
                         help="a built-in name or a CSV/JSON file of drawn points (default line; with --cloud "
                              "and --route roadmap: route to its end instead of the map's goal)")
-    parser.add_argument("--controller", default="fapc", choices=["fapc", "pid", "pdc", "open", "fapc-nopredict",
-                                                                 "fapc-noadapt"])
+    parser.add_argument("--controller", default="fapc", choices=CONTROLLER_NAMES)
     parser.add_argument("--speed", type=float, default=None, metavar="M_S", help="cruise speed (default 0.3)")
     parser.add_argument("--controller-config", default=None, metavar="FILE", help="default config/controller.toml")
     parser.add_argument("--log", default=None, metavar="FILE", help="write a .jsonl or .csv log of every sample")
