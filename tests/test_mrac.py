@@ -66,10 +66,10 @@ def test_the_box_holds_theta_star_of_every_admitted_plant_and_projection_keeps_t
 
 def test_against_a_wheel_40_percent_weaker_the_adaptation_shrinks_the_model_error():
     """At the loop's 15 ms sample with the configured gamma, tau_m and sigma. Measured: e's RMS
-    falls from 0.030 m/s over the first 2 s to 0.008 over the last 2 of 40 s (0.004 with
-    sigma = 0), and the static gain theta_1 + theta_2 goes from the nominal 1.26 to 1.98 of the
+    falls from 0.039 m/s over the first 2 s to 0.012 over the last 2 of 40 s (0.005 with
+    sigma = 0), and the static gain theta_1 + theta_2 goes from the nominal 1.26 to 1.93 of the
     weak motor's 2.09. theta itself does not reach theta* = (4.19, -2.09) (it ends near
-    (2.91, -0.93)): tones well below 1/tau_m excite the sum far more than the difference, the
+    (2.87, -0.94)): tones well below 1/tau_m excite the sum far more than the difference, the
     textbook's point that e -> 0 needs no persistent excitation but theta -> theta* does."""
     wheel = MracWheel(NOMINAL, settings_from_config(NOMINAL, CFG))
     errors = _simulate(wheel, NOMINAL.a, WEAK_B, 0.015, 40.0)
@@ -82,7 +82,7 @@ def test_against_a_wheel_40_percent_weaker_the_adaptation_shrinks_the_model_erro
 
 def test_without_noise_or_saturation_the_lyapunov_function_does_not_increase():
     """dV/dt = a_m e^2 <= 0 in continuous time; at a 1 ms step V never rose by more than 1e-9 of
-    its start (measured: it never rose; 0.262 to 0.212 over 10 s)."""
+    its start (measured: it never rose; 0.524 to 0.437 over 10 s)."""
     wheel = MracWheel(NOMINAL, _settings(sigma=0.0))
     values = []
     _simulate(wheel, NOMINAL.a, WEAK_B, 0.001, 10.0,
@@ -92,7 +92,8 @@ def test_without_noise_or_saturation_the_lyapunov_function_does_not_increase():
 
 
 def test_on_the_emulator_mrac_tracks_the_ellipse_under_a_weak_motor():
-    """Measured on seed 1: mrac 0.85 cm RMS, the open loop 24.9 cm (the PID 1.15, FAPC 0.46)."""
+    """Measured on seed 1 (open floor): mrac 1.09 cm RMS, the open loop 24.9 cm (the PID 1.15,
+    FAPC 0.46)."""
     mrac, _, controller = run_case("mrac", "ellipse", "gain-40%", ROBOT, CFG, seed=1)
     open_loop, _, _ = run_case("open", "ellipse", "gain-40%", ROBOT, CFG, seed=1)
     assert isinstance(controller, MracController)
