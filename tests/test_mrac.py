@@ -101,6 +101,14 @@ def test_on_the_emulator_mrac_tracks_the_ellipse_under_a_weak_motor():
     assert mrac["rms_xtrack_cm"] < 1.5
 
 
+def test_under_a_stronger_motor_and_60_ms_each_way_the_adaptation_keeps_the_loop():
+    """The gamma of the config against the link's delay (measured on seed 1, open floor, under
+    no-slip+40%: 1.22 cm RMS at gamma 20, 5.7 at 30, 31 at 40 with the wheels saturated)."""
+    metrics, _, _ = run_case("mrac", "ellipse", "no-slip+40%", ROBOT, CFG, seed=1)
+    assert metrics["rms_xtrack_cm"] < 3.0
+    assert metrics["saturated"] < 50
+
+
 def test_mrac_is_selectable_by_name_and_its_config_is_range_checked():
     assert "mrac" in CONTROLLER_NAMES
     assert isinstance(make_controller("mrac", ROBOT, CFG), MracController)

@@ -107,7 +107,7 @@ class MracController(NominalWheelController):
         super().__init__(robot, cfg)
         self.settings = settings_from_config(self.nominal, cfg)
         self.wheels = [MracWheel(self.nominal, self.settings) for _ in range(3)]
-        self.pending: list[tuple[float, list, list, bool]] = []  # (acts at, r, v, saturated)
+        self.pending: list[tuple[float, list, list, list]] = []  # (acts at, r, v, clipped), per wheel
         self.acting = None
 
     def reset(self, m: Measurement) -> None:
@@ -121,25 +121,24 @@ class MracController(NominalWheelController):
         high between counts, and e, which drives the law, biased toward no adaptation."""
         return self.wheels[i].implied_plant()
 
-    def _acting_at(self, t_s: float):
+    def _advance_acting(self, t_s: float) -> None:
         while self.pending and self.pending[0][0] <= t_s:
             self.acting = self.pending.pop(0)
-        return self.acting
 
     def step(self, m: Measurement, reference: ReferenceFn) -> Command:
         v_hat = self.bank.update(m.t_s, m.travel_m, self._model)
-        acting = self.acting  # the command that acted over most of the last sample
-        self._acting_at(m.t_s)
+        acting = self.acting  # acting at the last sample, so over the start of this one at least
+        self._advance_acting(m.t_s)
         if acting is not None:
-            _, r_act, v_act, sat_act = acting
+            _, r_act, v_act, clipped_act = acting
             for i, wheel in enumerate(self.wheels):
-                wheel.adapt(m.dt_s, v_hat[i], r_act[i], v_act[i], sat_act)
+                wheel.adapt(m.dt_s, v_hat[i], r_act[i], v_act[i], clipped_act[i])
         v_ref, factor = self.outer.wheel_speeds(m.pose, reference(m.t_s), m.dt_s, self.saturated)
         wanted = [w.command(r, v) for w, r, v in zip(self.wheels, v_ref, v_hat)]
         commands, linear, clipped = actuate(wanted, (self.nominal.dead_zone,) * 3)
         saturated = clipped or factor < 1.0
         self.bank.history.add(m.t_s + m.delay_s, tuple(linear))
-        self.pending.append((m.t_s + m.delay_s, list(v_ref), list(v_hat), clipped))
+        self.pending.append((m.t_s + m.delay_s, list(v_ref), list(v_hat), [abs(c) >= 1.0 for c in commands]))
         self.saturated = saturated
         return Command(self.kin.targets_from_commands(commands), saturated, sum(abs(c) for c in commands),
                        dict(v_hat=v_hat, v_ref=v_ref, theta=[tuple(w.theta) for w in self.wheels]))
