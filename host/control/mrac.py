@@ -6,11 +6,11 @@ plant dv/dt = a v + b u (a, b unknown, sign of b known), reference model
 dv_m/dt = a_m v_m + b_m r, control u = theta_1 r + theta_2 v and, with e = v - v_m,
     dtheta_1/dt = -gamma sgn(b) e r,   dtheta_2/dt = -gamma sgn(b) e v.
 Then de/dt = a_m e + b (theta - theta*)' (r, v), and V = e^2/2 + |b|/(2 gamma) |theta - theta*|^2
-has dV/dt = a_m e^2 <= 0. Robustness (section 8.5 of the same book): parameter projection onto
+has dV/dt = a_m e^2 <= 0. Robustness (ch. 8 of the same book, robust adaptive laws): projection onto
 a box that holds theta* for every plant in the configured range, and sigma-modification toward
 the nominal model's theta, so noise and the link's delay cannot make the estimates drift.
 No fuzzy blending, no prediction, no composite term: what sets the FAPC apart is left out.
-Written here because no maintained Python library implements MRAC for a control loop.
+Written here: python-control and scipy hold no adaptive laws, and the scalar law is a few lines.
 """
 from __future__ import annotations
 
@@ -63,7 +63,7 @@ class MracWheel:
 
     def _project(self, theta):
         """Projection onto the box: for a box, clipping each component is the orthogonal
-        projection, and it only ever moves an estimate back inside (Ioannou and Sun, 4.4)."""
+        projection, and it only ever moves an estimate back inside."""
         return [min(hi, max(lo, t)) for t, lo, hi in zip(theta, self.s.theta_low, self.s.theta_high)]
 
     def command(self, r: float, v: float) -> float:
