@@ -46,6 +46,9 @@ _RANGES = {
     "mpc.horizon_steps": (2, 100, "steps"), "mpc.move_weight": (0.0, 100.0, "(m/s)^2"),
     "mpc.disturbance_noise_m_s3": (0.01, 100.0, "m/s^3"), "mpc.max_iterations": (10, 10000, ""),
     "mpc.tolerance": (1e-7, 1e-2, ""),
+    "mrac.gamma": (0.0, 1e4, ""), "mrac.time_constant_s": (0.005, 5.0, "s"), "mrac.sigma": (0.0, 100.0, "1/s"),
+    "mrac.b_min_fraction": (0.01, 1.0, ""), "mrac.b_max_fraction": (1.0, 100.0, ""),
+    "mrac.a_min_fraction": (0.0, 1.0, ""), "mrac.a_max_fraction": (1.0, 100.0, ""),
     "estimation.learn_noise_s": (0.0, 60.0, "s"), "estimation.start_offset_window_s": (0.0, 5.0, "s"),
     "estimation.bias_noise_m_s3": (0.0, 100.0, "m/s^3"),
 }
