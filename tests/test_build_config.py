@@ -1,4 +1,8 @@
-"""The Makefile builds the firmware from the sources and flags platformio.ini names, and no others."""
+"""The Makefile builds the firmware from the sources and flags platformio.ini names, and no others.
+
+What the ini names is read by PlatformIO itself (its ProjectConfig and source filter), not by
+tools/pio_env.py, the script the Makefile reads the ini with: that would check it against itself.
+"""
 import configparser
 import pathlib
 import re
@@ -9,6 +13,22 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 AVR_ENVS = ["megaatmega2560", "megaatmega2560_115200", "megaatmega2560_raw", "megaatmega2560_raw_confirm"]
+SOURCE_EXTENSIONS = ["c", "cpp", "S"]
+
+
+def _pio(env):
+    """(build flags, sources, MCU) of an env as PlatformIO reads platformio.ini (the firmware extra)."""
+    try:
+        from platformio import fs
+        from platformio.project.config import ProjectConfig
+    except ImportError:
+        pytest.fail("platformio is not installed (pip install '.[firmware]'; make test installs it)", pytrace=False)
+    config = ProjectConfig(str(ROOT / "platformio.ini"))
+    section = f"env:{env}"
+    src_dir = ROOT / config.get("platformio", "src_dir")
+    sources = [f"{src_dir.relative_to(ROOT)}/{name}" for name in
+               fs.match_src_files(str(src_dir), config.get(section, "build_src_filter"), SOURCE_EXTENSIONS)]
+    return " ".join(config.get(section, "build_flags")), sorted(sources), config.get(section, "board_build.mcu", None)
 
 
 def _ini():
@@ -38,37 +58,25 @@ def test_platformio_ini_has_the_environments_users_need():
 
 @pytest.mark.parametrize("env", AVR_ENVS)
 def test_makefile_compiles_exactly_the_ini_sources_with_the_ini_flags(env):
-    ini = _ini()
-    flags = subprocess.run(["python3", "tools/pio_env.py", env, "build_flags"], cwd=ROOT, capture_output=True,
-                           text=True, check=True).stdout.split()
-    sources = subprocess.run(["python3", "tools/pio_env.py", env, "--list"], cwd=ROOT, capture_output=True,
-                             text=True, check=True).stdout.split()
+    flags, sources, mcu = _pio(env)
     lines = [line for line in _dry_run(f"build/{env}/firmware.elf") if f"build/{env}/firmware/" in line]
     compiled = sorted(re.search(r"-c (\S+)", line).group(1) for line in lines)
-    assert compiled == sorted(sources)
-    raw_flags = ini.get(f"env:{env}", "build_flags")
-    if "${" not in raw_flags:
-        assert flags == raw_flags.split()
-    mcu = subprocess.run(["python3", "tools/pio_env.py", env, "board_build.mcu"], cwd=ROOT, capture_output=True,
-                         text=True, check=True).stdout.strip()
+    assert compiled == sources
+    assert any("/avr/" in s for s in sources)
     for line in lines:
-        words = shlex.split(line)
-        assert f"-mmcu={mcu}" in words
+        joined = " ".join(shlex.split(line))
+        assert f"-mmcu={mcu}" in joined.split()
         # The ini's flags appear in order, as one run, in every compile line.
-        joined = " ".join(words)
-        assert " ".join(flags) in joined, line
+        assert flags in joined, line
 
 
 def test_native_tests_use_the_native_env_sources_and_flags():
-    flags = subprocess.run(["python3", "tools/pio_env.py", "native", "build_flags"], cwd=ROOT, capture_output=True,
-                           text=True, check=True).stdout.split()
-    sources = subprocess.run(["python3", "tools/pio_env.py", "native", "--list"], cwd=ROOT, capture_output=True,
-                             text=True, check=True).stdout.split()
+    flags, sources, _ = _pio("native")
     assert sources and not any("/avr/" in s for s in sources)
     lines = _dry_run("build/native/test_core")
     assert len(lines) == 1
     words = shlex.split(lines[0])
-    assert " ".join(flags) in " ".join(words)
+    assert flags in " ".join(words)
     for src in sources:
         assert src in words
 
@@ -87,14 +95,11 @@ def test_no_arduino_include_outside_the_hardware_layer():
 
 @pytest.mark.parametrize("target", ["build/fuzz/fuzz_frame_parser", "build/fuzz/libkiwi_parser.so"])
 def test_fuzz_targets_and_the_shim_build_from_the_native_env(target):
-    flags = subprocess.run(["python3", "tools/pio_env.py", "native", "build_flags"], cwd=ROOT, capture_output=True,
-                           text=True, check=True).stdout.split()
-    sources = subprocess.run(["python3", "tools/pio_env.py", "native", "--list"], cwd=ROOT, capture_output=True,
-                             text=True, check=True).stdout.split()
+    flags, sources, _ = _pio("native")
     out = subprocess.run(["make", "-B", "-n", target], cwd=ROOT, capture_output=True, text=True, check=True).stdout
     [line] = [line for line in out.splitlines() if line.startswith(("clang++-14", "g++"))]
     words = shlex.split(line)
-    assert " ".join(flags) in " ".join(words)
+    assert flags in " ".join(words)
     assert all(src in words for src in sources)
     if "fuzz_" in target:
         assert "-fsanitize=fuzzer,address,undefined" in words
