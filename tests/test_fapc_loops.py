@@ -25,7 +25,7 @@ def test_with_60_ms_each_way_the_figure_eight_is_tracked_as_without():
 @pytest.mark.parametrize("disturbance", ["gain-40%", "gain+40%"])
 def test_against_a_motor_gain_mismatch_the_adaptation_beats_the_pids_integral(disturbance):
     """Composite adaptation: the observers' bias drives (18) even while the feedback holds e small
-    (measured: FAPC 0.45 and 0.27 cm on the ellipse, the PID 1.14 and 0.59)."""
+    (measured: FAPC 0.46 and 0.30 cm on the ellipse, the PID 1.15 and 0.62)."""
     assert _rms_cm("fapc", "ellipse", disturbance) < 0.6 * _rms_cm("pid", "ellipse", disturbance)
 
 
