@@ -1,35 +1,12 @@
 // The raw link's opt-in confirm rule (KIWI_RAW_CONFIRM): motion only on two equal packets in a row.
 #include <doctest.h>
 
-#include "fake_hal.h"
-#include "raw_link.h"
-#include "robot_io.h"
+#include "raw_fixture.h"
 
 using namespace kiwi;
 
-namespace {
-
-struct ConfirmFixture {
-  FakeHal hal;
-  RobotIo io{hal};
-  RawLink link{hal, io, true};
-  ConfirmFixture() { io.begin(0); }
-  void run(uint32_t us) {
-    for (uint32_t end = hal.now + us; hal.now < end; hal.now += 100) {
-      link.service(hal.now);
-      io.service(hal.now);
-    }
-  }
-  bool targets_are(uint8_t a, uint8_t b, uint8_t c) {
-    uint8_t t[3];
-    return hal.last_targets(t) && t[0] == a && t[1] == b && t[2] == c;
-  }
-};
-
-}  // namespace
-
 TEST_CASE("confirm: one motion packet alone moves nothing and does not feed the safety stop") {
-  ConfirmFixture f;
+  RawFixture f(true);
   f.hal.send({2, 120, 127, 134});
   f.run(1000);
   CHECK(f.targets_are(127, 127, 127));
@@ -37,7 +14,7 @@ TEST_CASE("confirm: one motion packet alone moves nothing and does not feed the 
 }
 
 TEST_CASE("confirm: two equal motion packets back to back act, through the slew limit") {
-  ConfirmFixture f;
+  RawFixture f(true);
   f.hal.send({2, 254, 127, 134, 3, 254, 127, 134});  // mode 2 then mode 3: same targets, one reply
   f.run(1000);
   CHECK(f.targets_are(127 + KIWI_RAW_SLEW_STEP, 127, 134));
@@ -45,7 +22,7 @@ TEST_CASE("confirm: two equal motion packets back to back act, through the slew 
 }
 
 TEST_CASE("confirm: a dropped byte, a report or a silence between the two breaks the pair") {
-  ConfirmFixture f;
+  RawFixture f(true);
   SUBCASE("a junk byte") { f.hal.send({2, 120, 127, 134, 0, 2, 120, 127, 134}); }
   SUBCASE("a report") { f.hal.send({2, 120, 127, 134, 1, 0, 0, 0, 2, 120, 127, 134}); }
   SUBCASE("a target of 255") { f.hal.send({2, 120, 127, 134, 2, 255, 0, 0, 2, 120, 127, 134}); }
@@ -60,7 +37,7 @@ TEST_CASE("confirm: a dropped byte, a report or a silence between the two breaks
 }
 
 TEST_CASE("confirm: different targets do not confirm each other; a steady stream acts from its second packet") {
-  ConfirmFixture f;
+  RawFixture f(true);
   f.hal.send({2, 120, 127, 134, 2, 121, 127, 134});
   f.run(1000);
   CHECK(f.targets_are(127, 127, 127));
@@ -70,7 +47,7 @@ TEST_CASE("confirm: different targets do not confirm each other; a steady stream
 }
 
 TEST_CASE("confirm: a confirmed stop acts at once") {
-  ConfirmFixture f;
+  RawFixture f(true);
   f.hal.send({2, 130, 124, 134, 2, 130, 124, 134});
   f.run(1000);
   REQUIRE(f.targets_are(130, 124, 134));

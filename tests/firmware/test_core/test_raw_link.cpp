@@ -1,33 +1,14 @@
 // The paper's raw 4-byte protocol: modes 1-3, the 19-byte reply, gap resynchronisation, the slew limit.
 #include <doctest.h>
 
-#include "fake_hal.h"
 #include "protocol.h"
-#include "raw_link.h"
-#include "robot_io.h"
+#include "raw_fixture.h"
 
 using namespace kiwi;
 
 // Targets one packet can reach from neutral; the slew limit (kiwi_config.h) allows no more.
 const uint8_t kLow = 127 - KIWI_RAW_SLEW_STEP;
 const uint8_t kHigh = 127 + KIWI_RAW_SLEW_STEP;
-
-struct RawFixture {
-  FakeHal hal;
-  RobotIo io{hal};
-  RawLink link{hal, io};
-  RawFixture() { io.begin(0); }
-  void run(uint32_t us) {
-    for (uint32_t end = hal.now + us; hal.now < end; hal.now += 100) {
-      link.service(hal.now);
-      io.service(hal.now);
-    }
-  }
-  bool targets_are(uint8_t a, uint8_t b, uint8_t c) {
-    uint8_t t[3];
-    return hal.last_targets(t) && t[0] == a && t[1] == b && t[2] == c;
-  }
-};
 
 TEST_CASE("mode 2 sets the targets and replies nothing") {
   RawFixture f;
