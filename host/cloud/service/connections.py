@@ -27,11 +27,12 @@ from uvicorn.protocols.http.h11_impl import H11Protocol
 
 @dataclass(frozen=True)
 class ConnectionLimits:
-    max_head_bytes: int = 16 * 1024
-    head_timeout_s: float = 10.0
-    idle_timeout_s: float = 2.0
-    max_waiting_per_address: int = 16
-    max_waiting: int = 100
+    """The bounds a connection is held to; their values and reasons are ServiceConfig's (config.py)."""
+    max_head_bytes: int
+    head_timeout_s: float
+    idle_timeout_s: float
+    max_waiting_per_address: int
+    max_waiting: int
 
 
 def head_bytes(event: h11.Request) -> int:
