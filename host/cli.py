@@ -5,7 +5,7 @@ import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = ("wheels", "info", "drive", "emulate", "run", "eval", "demo", "cloud", "study", "ui")
+SUBCOMMANDS = ("wheels", "info", "drive", "emulate", "run", "eval", "tune", "demo", "cloud", "study", "ui")
 
 
 class _Parser(argparse.ArgumentParser):

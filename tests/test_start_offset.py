@@ -148,8 +148,11 @@ def test_counts_across_the_counters_wrap_give_the_same_zero():
 def test_with_the_fitted_zero_the_heading_is_nearer_the_truth(controller):
     # The sign and the wiring of the shift: the heading's mean error over the run against the
     # emulator's, with the zero fitted and with the first reading as the zero (6 seeds).
+    # The PID without its derivative term: on the encoders' jitter it shakes the wheels, and the
+    # heading error that adds (0.0052 rad either way, against 0.0026 with the fitted zero at kd = 0)
+    # hides the zero's; the test is of the shift's wiring, not of the PID's tuning (docs/control.md).
     def heading_error_rms(window_s):
-        cfg = type(CFG)({**CFG.values, "estimation.start_offset_window_s": window_s}, "test")
+        cfg = type(CFG)({**CFG.values, "estimation.start_offset_window_s": window_s, "pid.kd": 0.0}, "test")
         errors = []
         for seed in (1, 2, 3, 4, 5, 6):
             record = run(RunSpec(ROBOT, cfg, "emu://empty?" + urllib.parse.urlencode({"seed": seed, "encoder_noise": 0.5}),

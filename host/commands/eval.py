@@ -33,6 +33,12 @@ def add_parser(subparsers):
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
     parser.add_argument("--out", default="out/eval", help="directory for the plots and eval.json")
     parser.add_argument("--controller-config", default=None, metavar="FILE", help="default config/controller.toml")
+    parser.add_argument("--tuned", default=None, metavar="DIR",
+                        help="each controller's config from DIR/CONTROLLER.toml where there is one (kiwi tune writes "
+                             "them; config/tuned), the --controller-config elsewhere; the table names each row's")
+    parser.add_argument("--json", action="store_true",
+                        help="print one JSON document (the runs, the table with its intervals, the ratios) instead "
+                             "of the table")
     parser.add_argument("--robot", default=None, metavar="FILE")
     parser.set_defaults(func=run)
     return parser
@@ -51,15 +57,57 @@ def _pick(text: str, known, what: str) -> list[str]:
 def _job(args):
     import warnings
 
-    from host.control.config import load_controller_config
     from host.eval.runner import run_case
     from host.robot import load_robot
 
     warnings.filterwarnings("ignore")
-    controller, scenario, disturbance, seed, robot_path, cfg_path, gains, world, first = args
+    controller, scenario, disturbance, seed, robot_path, source, gains, world, first = args
     metrics, record, _ = run_case(controller, scenario, disturbance, load_robot(robot_path),
-                                  load_controller_config(cfg_path), seed, gains, world=world)
+                                  _config(controller, source), seed, gains, world=world)
+    metrics["config"] = _config_name(source)
     return metrics, (record if first else None)
+
+
+def _config(controller, source):
+    """source: (base config path or None, tuned overlay path or None)."""
+    from host.control.config import load_controller_config
+    from host.eval.tuning import load_tuned
+
+    base, overlay = source
+    return load_controller_config(base) if overlay is None else load_tuned(overlay, controller.partition("-")[0], base)
+
+
+def _config_name(source) -> str:
+    from pathlib import Path
+
+    from host.control.config import DEFAULT_PATH
+
+    def name(path):
+        path = Path(path or DEFAULT_PATH).resolve()
+        try:
+            return str(path.relative_to(DEFAULT_PATH.parents[1]))
+        except ValueError:
+            return str(path)
+
+    base, overlay = source
+    return name(base) + (f" + {name(overlay)}" if overlay else "")
+
+
+def _config_sources(controllers, default, tuned) -> dict:
+    """Each controller's (base, overlay): the --controller-config, with DIR/NAME.toml from --tuned
+    laid over it where there is one (FAPC's variants take FAPC's)."""
+    from pathlib import Path
+
+    if tuned is None:
+        return {c: (default, None) for c in controllers}
+    folder = Path(tuned)
+    if not folder.is_dir():
+        raise CliError(f"--tuned {tuned}: no such directory")
+    sources = {}
+    for c in controllers:
+        candidate = folder / f"{c.partition('-')[0]}.toml"
+        sources[c] = (default, str(candidate) if candidate.is_file() else None)
+    return sources
 
 
 def run(args) -> int:
@@ -70,7 +118,7 @@ def run(args) -> int:
     from host.eval.cases import DISTURBANCES, SCENARIOS
     from host.eval.runner import world_map
     from host.control.controllers import CONTROLLER_NAMES
-    from host.eval.table import aggregate, format_table, plot_paths, ratio_lines
+    from host.eval.table import aggregate, format_table, plot_paths, ratio_lines, ratios
     from host.robot import load_robot
 
     controllers = _pick(args.controllers, CONTROLLER_NAMES, "controller")
@@ -83,11 +131,14 @@ def run(args) -> int:
                        f"(with --seeds {args.seeds})")
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     robot = load_robot(args.robot)
-    cfg = load_controller_config(args.controller_config)
-    load_world_option("--world", args.world)  # checked before any run starts
+    load_controller_config(args.controller_config)
+    sources = _config_sources(controllers, args.controller_config, args.tuned)
+    for c, source in sources.items():
+        _config(c, source)  # a bad file is one line before any run starts
+    load_world_option("--world", args.world)
     world = args.world
-    gains = synthesize(robot, cfg)[0] if "pdc" in controllers else None  # the LMIs once, not per run
-    jobs = [(c, s, d, seed, args.robot, args.controller_config, gains, world, seed == seeds[0])
+    gains = synthesize(robot, _config("pdc", sources["pdc"]))[0] if "pdc" in controllers else None
+    jobs = [(c, s, d, seed, args.robot, sources[c], gains, world, seed == seeds[0])
             for s in scenarios for d in disturbances for c in controllers for seed in seeds]
     out = output_folder("--out", args.out)
     results, records = [], {}
@@ -101,20 +152,29 @@ def run(args) -> int:
     if sys.stderr.isatty():
         sys.stderr.write("\n")
     rows = aggregate(results)
-    print(format_table(rows))
+    ratio_rows = ratios(rows, disturbances)
+    focus = [d for d in disturbances if d.startswith(("combined", "no-slip"))] or disturbances
     where = (f"in {world}, localized against its walls" if world_map(world) is not None
              else f"in {world}, by odometry alone (no walls)")
-    which = f"mean of seeds {seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else f"seed {seeds[0]}"
-    print(f"\n{where}; {which}; cross-track error is the distance of the ground-truth position from the "
-          "reference path; time is when the robot settled within 3 cm of the end (or the run's length).")
-    print("\nFAPC against the best baseline (RMS cross-track):")
-    for line in ratio_lines(rows, [d for d in disturbances if d.startswith(("combined", "no-slip"))] or disturbances):
-        print("  " + line)
     plots = []
     for d in disturbances:
         subset = {(s, c): rec for (s, dd, c), rec in records.items() if dd == d}
         if subset:
             plots.append(str(plot_paths(out, subset, f"eval {d}")))
-    (out / "eval.json").write_text(json.dumps(dict(results=results, table=rows), default=str, indent=1))
+    document = dict(world=world, localized=world_map(world) is not None, seeds=list(seeds), configs=
+                    {c: _config_name(source) for c, source in sources.items()}, results=results, table=rows, ratios=ratio_rows,
+                    plots=plots)
+    (out / "eval.json").write_text(json.dumps(document, default=str, indent=1))
+    if args.json:
+        print(json.dumps(document, default=str))
+        return 0
+    print(format_table(rows))
+    which = f"mean of seeds {seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else f"seed {seeds[0]}"
+    print(f"\n{where}; {which}, the 95% interval of the mean by Student's t; cross-track error is the distance "
+          "of the ground-truth position from the reference path; time is when the robot settled within 3 cm of the "
+          "end (or the run's length).")
+    print("\nFAPC against the best baseline (RMS cross-track; the interval: a paired bootstrap over the seeds):")
+    for line in ratio_lines([r for r in ratio_rows if r["disturbance"] in focus]):
+        print("  " + line)
     print(f"\nwrote {out / 'eval.json'} and {len(plots)} plots in {out}")
     return 0

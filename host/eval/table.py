@@ -1,4 +1,4 @@
-"""The evaluation's table and plots."""
+"""The evaluation's table, its intervals over seeds, FAPC's ratio to the best baseline, and plots."""
 from __future__ import annotations
 
 import statistics
@@ -10,43 +10,72 @@ COLUMNS = [("rms_xtrack_cm", "RMS xtrack cm", "{:.2f}"), ("max_xtrack_cm", "max 
 
 
 def aggregate(results: list[dict]) -> list[dict]:
-    """Mean over seeds of each (scenario, disturbance, controller)."""
+    """Mean over seeds of each (scenario, disturbance, controller), the RMS error's 95 % interval, and
+    each seed's RMS (for the paired ratios)."""
+    from host.eval.intervals import mean_interval
+
     groups: dict[tuple, list[dict]] = {}
     for r in results:
         groups.setdefault((r["scenario"], r["disturbance"], r["controller"]), []).append(r)
     rows = []
     for (scenario, disturbance, controller), rs in groups.items():
-        row = dict(scenario=scenario, disturbance=disturbance, controller=controller, seeds=len(rs))
+        row = dict(scenario=scenario, disturbance=disturbance, controller=controller, seeds=len(rs),
+                   config=rs[0].get("config", "-"))
         for key, _, _ in COLUMNS:
             values = [r[key] for r in rs if r.get(key) is not None]
             row[key] = statistics.mean(values) if values else None
-        row["rms_xtrack_cm_sd"] = statistics.pstdev([r["rms_xtrack_cm"] for r in rs])
+        rms = [r["rms_xtrack_cm"] for r in rs]
+        _, row["rms_xtrack_cm_low"], row["rms_xtrack_cm_high"] = mean_interval(rms)
+        row["rms_xtrack_cm_sd"] = statistics.pstdev(rms)
+        row["rms_by_seed"] = {r["seed"]: r["rms_xtrack_cm"] for r in rs}
         rows.append(row)
     return rows
 
 
+def _interval(low, high) -> str:
+    return "-" if low is None else f"{low:.2f}-{high:.2f}"
+
+
 def format_table(rows: list[dict]) -> str:
-    head = f"{'scenario':<11}{'disturbance':<15}{'controller':<15}" + "".join(f"{label:>15}" for _, label, _ in COLUMNS)
+    head = (f"{'scenario':<11}{'disturbance':<15}{'controller':<15}" + "".join(f"{label:>15}" for _, label, _ in COLUMNS[:1])
+            + f"{'95% interval':>15}" + "".join(f"{label:>15}" for _, label, _ in COLUMNS[1:]) + "  config")
     lines = [head, "-" * len(head)]
     for r in rows:
-        cells = "".join(f"{(fmt.format(r[key]) if r[key] is not None else '-'):>15}" for key, _, fmt in COLUMNS)
-        lines.append(f"{r['scenario']:<11}{r['disturbance']:<15}{r['controller']:<15}{cells}")
+        cells = [f"{(fmt.format(r[key]) if r[key] is not None else '-'):>15}" for key, _, fmt in COLUMNS]
+        cells.insert(1, f"{_interval(r['rms_xtrack_cm_low'], r['rms_xtrack_cm_high']):>15}")
+        lines.append(f"{r['scenario']:<11}{r['disturbance']:<15}{r['controller']:<15}{''.join(cells)}  {r['config']}")
     return "\n".join(lines)
 
 
-def ratio_lines(rows: list[dict], disturbances, focus: str = "fapc") -> list[str]:
-    """FAPC's RMS cross-track error over the best baseline's, per scenario and disturbance."""
+def ratios(rows: list[dict], disturbances, focus: str = "fapc") -> list[dict]:
+    """FAPC's mean RMS cross-track error over the best baseline's (the least mean; `open` and FAPC's
+    own variants are not baselines), per scenario and disturbance, with a paired 95 % interval."""
+    from host.eval.intervals import ratio_interval
+
     out = []
     keyed = {(r["scenario"], r["disturbance"], r["controller"]): r for r in rows}
     for scenario in dict.fromkeys(r["scenario"] for r in rows):
         for d in disturbances:
             mine = keyed.get((scenario, d, focus))
-            others = [r for (s, dd, c), r in keyed.items() if s == scenario and dd == d and not c.startswith(focus)]
-            if mine and others:
-                best = min(others, key=lambda r: r["rms_xtrack_cm"])
-                out.append(f"{scenario:<11}{d:<15} {focus} {mine['rms_xtrack_cm']:.2f} cm / best baseline "
-                           f"{best['controller']} {best['rms_xtrack_cm']:.2f} cm = {mine['rms_xtrack_cm'] / best['rms_xtrack_cm']:.2f}")
+            others = [r for (s, dd, c), r in keyed.items() if s == scenario and dd == d
+                      and not c.startswith(focus) and c != "open"]
+            if not (mine and others):
+                continue
+            best = min(others, key=lambda r: r["rms_xtrack_cm"])
+            seeds = sorted(set(mine["rms_by_seed"]) & set(best["rms_by_seed"]))
+            ratio, low, high = ratio_interval([mine["rms_by_seed"][s] for s in seeds],
+                                              [best["rms_by_seed"][s] for s in seeds])
+            out.append(dict(scenario=scenario, disturbance=d, controller=focus, rms_xtrack_cm=mine["rms_xtrack_cm"],
+                            best_baseline=best["controller"], best_rms_xtrack_cm=best["rms_xtrack_cm"],
+                            ratio=ratio, ratio_low=low, ratio_high=high, seeds=len(seeds)))
     return out
+
+
+def ratio_lines(ratio_rows: list[dict]) -> list[str]:
+    return [f"{r['scenario']:<11}{r['disturbance']:<15} {r['controller']} {r['rms_xtrack_cm']:.2f} cm / best baseline "
+            f"{r['best_baseline']} {r['best_rms_xtrack_cm']:.2f} cm = {r['ratio']:.2f}"
+            + (f" (95% interval {r['ratio_low']:.2f}-{r['ratio_high']:.2f})" if r["ratio_low"] is not None else "")
+            for r in ratio_rows]
 
 
 def plot_paths(out_dir: Path, records: dict, title: str) -> Path:
