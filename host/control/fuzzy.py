@@ -40,5 +40,11 @@ class LocalModel:
 
 
 def blend(h: list[float], models: list[LocalModel]) -> tuple[float, float]:
-    """(11)-(12): A = sum h_i A_i, B = sum h_i B_i."""
-    return (sum(w * m.a for w, m in zip(h, models)), sum(w * m.b for w, m in zip(h, models)))
+    """(11)-(12): A = sum h_i A_i, B = sum h_i B_i. One pass that skips the rules not firing (at most
+    two of the triangles fire): the predictor blends ~40 times a control step."""
+    a = b = 0.0
+    for w, m in zip(h, models):
+        if w:
+            a += w * m.a
+            b += w * m.b
+    return a, b
