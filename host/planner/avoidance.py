@@ -595,12 +595,14 @@ class AvoidancePlanner:
         return False
 
     def _plan_detour(self, t: float, pose, obstacle: Obstacle, motion: float, keep_side: bool = False,
-                     merge: bool = False, at_least_m: float = 0.0) -> None:
+                     merge: bool = False, at_least_m: float = 0.0, other_side: bool = False) -> None:
         """A detour around `obstacle` from where the robot is. keep_side: a widening (or, with
         merge, the next obstacle on the same side: the detour under way is kept where it is wider).
-        at_least_m: the least offset beside the obstacle."""
+        at_least_m: the least offset beside the obstacle. other_side: the side chosen met a wall, the other is tried."""
         self._heading = pose[2]
         side = self._side if keep_side else self._choose_side(obstacle, motion)
+        if other_side:
+            side = -side
         track = self.track
         # From where the robot is, not where the reference is: a robot that lags (saturated wheels)
         # would otherwise cut the corner towards the obstacle.
@@ -654,10 +656,18 @@ class AvoidancePlanner:
                                  keep_clear=keep_clear, n_reference=side * n_ref,
                                  blend_jump=self.clock_rate < AT_LIMIT_RATE, s_end_max=track.length_m,
                                  keep_below=keep_below, frame=None if self._straight else self._frame(side),
-                                 n_bounds=None if self._straight else (
-                                     lambda s: (-track.fold_limit(s, -side, FOLD_FRACTION),
-                                                track.fold_limit(s, side, FOLD_FRACTION))), from_rest=from_rest)
+                                 n_bounds=self._bounds(side), from_rest=from_rest)
         farthest = max(abs(n) for _, n in offsets)
+        wall_gap = self._wall_gap(offsets, side)
+        if wall_gap is not None:
+            # Held off the walls everywhere but where the obstacle's keep-out lifts it past them:
+            # a new detour may go round the other side, which has room abeam or stops saying why.
+            if not keep_side and not other_side:
+                self._plan_detour(t, pose, obstacle, motion, at_least_m=at_least_m, other_side=True)
+                return
+            self._stop(t, pose, f"detour blocked: round the obstacle at ({obstacle.x_m:.2f}, {obstacle.y_m:.2f}) "
+                                f"it would pass {wall_gap:.2f} m from the {ROOM_WALLS}")
+            return
         if not farthest <= self.max_offset + BEYOND_OFFSET_M:  # not finite either
             # A shape that runs out of the planner's reach is a fault of the plan, not a way past:
             # followed, it led the robot into the room's wall.
@@ -712,6 +722,43 @@ class AvoidancePlanner:
             obstacle=(round(obstacle.x_m, 3), round(obstacle.y_m, 3), round(obstacle.radius_m, 3)),
             side="left" if side > 0 else "right", lateral_offset_m=round(need, 3),
             along_axis_m=round((s_end - s_start) / 2, 3))))
+
+    def _bounds(self, side: int):
+        """s -> (least, largest) offset towards `side` a detour may take at each s: below the fold
+        of the track's frame on the inside of a curve, and clear of a known room's walls along the
+        normal there. The room abeam the obstacle (_room) bounds the detour's height; its approach
+        and rejoin are bounded here: on the outside of a curve the normals fan out, and a detour
+        as high as the room abeam allows met the wall before or after the obstacle (room/nominal
+        seeds 51 and 57, 3-33 cm into it)."""
+        track, walls = self.track, self.walls
+        if self._straight and walls is None:
+            return None
+        clear = self.r_robot + self.margin / 2
+
+        def bounds(s):
+            if self._straight:
+                low, high = np.full(len(s), -np.inf), np.full(len(s), np.inf)
+            else:
+                low, high = -track.fold_limit(s, -side, FOLD_FRACTION), track.fold_limit(s, side, FOLD_FRACTION)
+            if walls is not None:
+                px, py, nx, ny = track.frame_at(s)
+                # Never below the track itself: where the track runs near a wall, _stop_for_wall stops.
+                high = np.minimum(high, np.maximum(walls.along(px, py, side * nx, side * ny) - clear, 0.0))
+            return low, high
+        return bounds
+
+    def _wall_gap(self, offsets, side: int) -> float | None:
+        """How near a known wall the robot's centre on the detour would pass, if nearer than its
+        radius and a quarter of the margin (the keep-out circle may lift the shape past the
+        bounds); None: clear of them."""
+        if self.walls is None:
+            return None
+        grid, lateral = np.array(offsets).T
+        gaps = self.walls.distances(np.array(self.track.points_at(grid, side * lateral)))
+        # Only where the detour takes the robot nearer the wall than the track would.
+        nearer = gaps < self.walls.distances(np.array(self.track.points_at(grid, np.zeros_like(grid)))) - 1e-3
+        close = nearer & (gaps < self.r_robot + self.margin / 4)
+        return float(np.min(gaps[close])) if close.any() else None
 
     def _frame(self, side: int):
         """The track's frame with its normal towards `side` (detour.py's frame)."""
