@@ -188,7 +188,7 @@ class AvoidancePlanner:
         if self.stopped or self.mode == "sweep" or not self.sweep[0]:
             return ref
         offset, rate = weave(t - self._weave_t0, *self.sweep)
-        look, look_rate = self._look.offset(self._s_track, t - self._look_t0, math.hypot(ref.vx_m_s, ref.vy_m_s))
+        look, look_rate = self._look.offset(t - self._look_t0)
         return RefPoint(ref.x_m, ref.y_m, ref.heading_rad + look + offset, ref.vx_m_s, ref.vy_m_s,
                         ref.wz_rad_s + look_rate + rate)
 
@@ -788,7 +788,7 @@ class AvoidancePlanner:
         obstacles seen so far are left to the route, which was planned around them."""
         # The heading keeps the look it has (a stop's hold has none) and turns with the new track from there.
         in_use = 0.0 if self.stopped or self.mode == "sweep" or not self.sweep[0] else \
-            self._look.offset(self._s_track, t - self._look_t0, 0.0)[0]
+            self._look.offset(t - self._look_t0)[0]
         self.track = PathIndex(list(path_xy))
         self._pending = None
         track = from_path("track", self.track.points, self.cruise, self.accel)
