@@ -20,7 +20,6 @@ import numpy as np
 from host.control.base import RefPoint, wrap_angle
 from host.planner.detour import STEP_M, Hold, detour_lateral, prepare_shapes
 from host.planner.fold import closest, unfolded
-from host.planner.look import TrackLook
 from host.planner.obstacles import CONE_HALF_TAN, Obstacle, echo_point
 from host.planner.path_geometry import PathIndex
 from host.planner.room import Walls
@@ -131,9 +130,7 @@ class AvoidancePlanner:
         # On a straight track (s, n) is the plane: the detour's shape skips the frame's work.
         self._straight = self.track.sharpest_curvature_per_m < STRAIGHT_CURVATURE
         track = from_path("track", self.track.points, cruise_m_s, accel_m_s2)
-        self._weave_t0 = self._look_t0 = 0.0  # when the robot set off on the track (the weave, the look's turn)
-        self._s_track = 0.0  # the robot's progress along the track, kept every cycle
-        self._look = TrackLook(self.track, track.heading_rad, self.sensors)
+        self._weave_t0 = 0.0
         self._after_sweep = None
         self._motion_at_rest: float | None = None
         (x0, y0), (x1, y1) = self.track.points[0], self.track.point_at(0.05, 0.0)
@@ -166,6 +163,7 @@ class AvoidancePlanner:
         self._pending = None                             # a detour planned, its speed profile not yet made
         self.planned_path: list[tuple[float, float]] = []  # the latest detour's points
         self._heading = 0.0  # the robot's heading when the side is chosen (_sensor_towards)
+        self._s_track = 0.0  # the robot's progress along the track, kept every cycle
         self._pose = None  # the latest pose (the side sensors' echoes are placed from it)
         self._pose_at_start = None  # the first pose: whether the way ahead is seen from it
         self._room_asked = None  # the last _room answer, by what it was asked of
@@ -188,9 +186,7 @@ class AvoidancePlanner:
         if self.stopped or self.mode == "sweep" or not self.sweep[0]:
             return ref
         offset, rate = weave(t - self._weave_t0, *self.sweep)
-        look, look_rate = self._look.offset(t - self._look_t0)
-        return RefPoint(ref.x_m, ref.y_m, ref.heading_rad + look + offset, ref.vx_m_s, ref.vy_m_s,
-                        ref.wz_rad_s + look_rate + rate)
+        return RefPoint(ref.x_m, ref.y_m, ref.heading_rad + offset, ref.vx_m_s, ref.vy_m_s, ref.wz_rad_s + rate)
 
     @property
     def end_s(self) -> float:
@@ -209,7 +205,7 @@ class AvoidancePlanner:
             self._finish_plan(t)
         if self.mode == "sweep" and not self.sweeping(t):
             self._set_reference(self._after_sweep, t, PathIndex(self.track.points))
-            self._weave_t0, self._look_t0, self.mode, self._motion_at_rest = t, t, "track", None
+            self._weave_t0, self.mode, self._motion_at_rest = t, "track", None
             self.events.append(AvoidanceEvent(t, "swept", dict(obstacles=len(self.obstacles))))
         if self.stopped and not self.sweeping(t):
             return
@@ -786,15 +782,10 @@ class AvoidancePlanner:
     def retrack(self, t: float, pose, path_xy, why: str) -> None:
         """A new track from where the robot stands (a repaired route): the stop is lifted and the
         obstacles seen so far are left to the route, which was planned around them."""
-        # The heading keeps the look it has (a stop's hold has none) and turns with the new track from there.
-        in_use = 0.0 if self.stopped or self.mode == "sweep" or not self.sweep[0] else \
-            self._look.offset(t - self._look_t0)[0]
         self.track = PathIndex(list(path_xy))
         self._pending = None
-        track = from_path("track", self.track.points, self.cruise, self.accel)
-        self._set_reference(track, t, PathIndex(self.track.points))
-        self._look = TrackLook(self.track, track.heading_rad, self.sensors, from_offset_rad=in_use)
-        self._look_t0 = t
+        self._set_reference(from_path("track", self.track.points, self.cruise, self.accel), t,
+                            PathIndex(self.track.points))
         self.mode, self.stopped, self.obstacles, self._avoiding, self._planned_for = "track", None, [], None, []
         self._s_track = 0.0
         self.events.append(AvoidanceEvent(t, "retrack", dict(why=why, x_m=pose[0], y_m=pose[1],
