@@ -139,10 +139,13 @@ def test_a_stretch_the_robot_never_came_near_outside_a_detour_is_skipped():
     assert progress_s(cut, track, s)[-1] == pytest.approx(4.0)
 
 
-# End to end, seeded: four of the benchmark's worlds (tools/avoidance_drawn_trials.py), each
+# End to end, seeded: six of the benchmark's worlds (tools/avoidance_drawn_trials.py), each
 # asserted to end without contact: a crossing stroke in the room, a crossing one with three
-# obstacles, an open one with the motors 40 % weak, a closed one with them 40 % strong.
-END_TO_END = [("room/nominal", 5), ("open/nominal", 17), ("open/weak-40%", 12), ("open/strong+40%", 15)]
+# obstacles, an open one with the motors 40 % weak, a closed one with them 40 % strong; and two
+# room worlds whose detour, as high as the room abeam its obstacle allowed, ran into the wall on the
+# outside of a bend (a closed stroke, 33 cm into it, and a crossing one, 3 cm).
+END_TO_END = [("room/nominal", 5), ("open/nominal", 17), ("open/weak-40%", 12), ("open/strong+40%", 15),
+              ("room/nominal", 57), ("room/nominal", 51)]
 
 
 @pytest.mark.parametrize("set_name,seed", END_TO_END)
