@@ -754,10 +754,14 @@ class AvoidancePlanner:
         if self.walls is None:
             return None
         grid, lateral = np.array(offsets).T
-        gaps = self.walls.distances(np.array(self.track.points_at(grid, side * lateral)))
+        x, y, nx, ny = self.track.frame_at(np.minimum(np.maximum(grid, 0.0), self.track.length_m))
+        n = side * lateral
+        gaps = self.walls.distances(np.stack((x + n * nx, y + n * ny), axis=1))
+        close = gaps < self.r_robot + self.margin / 4
+        if not close.any():
+            return None  # the common case, within the control cycle's budget
         # Only where the detour takes the robot nearer the wall than the track would.
-        nearer = gaps < self.walls.distances(np.array(self.track.points_at(grid, np.zeros_like(grid)))) - 1e-3
-        close = nearer & (gaps < self.r_robot + self.margin / 4)
+        close[close] = gaps[close] < self.walls.distances(np.stack((x[close], y[close]), axis=1)) - 1e-3
         return float(np.min(gaps[close])) if close.any() else None
 
     def _frame(self, side: int):
