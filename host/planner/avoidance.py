@@ -741,9 +741,7 @@ class AvoidancePlanner:
             else:
                 low, high = -track.fold_limit(s, -side, FOLD_FRACTION), track.fold_limit(s, side, FOLD_FRACTION)
             if walls is not None:
-                px, py, nx, ny = track.frame_at(s)
-                # Never below the track itself: where the track runs near a wall, _stop_for_wall stops.
-                high = np.minimum(high, np.maximum(walls.along(px, py, side * nx, side * ny) - clear, 0.0))
+                high = np.minimum(high, walls.room_along(track, s, side, clear))
             return low, high
         return bounds
 
@@ -754,15 +752,7 @@ class AvoidancePlanner:
         if self.walls is None:
             return None
         grid, lateral = np.array(offsets).T
-        x, y, nx, ny = self.track.frame_at(np.minimum(np.maximum(grid, 0.0), self.track.length_m))
-        n = side * lateral
-        gaps = self.walls.distances(np.stack((x + n * nx, y + n * ny), axis=1))
-        close = gaps < self.r_robot + self.margin / 4
-        if not close.any():
-            return None  # the common case, within the control cycle's budget
-        # Only where the detour takes the robot nearer the wall than the track would.
-        close[close] = gaps[close] < self.walls.distances(np.stack((x[close], y[close]), axis=1)) - 1e-3
-        return float(np.min(gaps[close])) if close.any() else None
+        return self.walls.closest_pass(self.track, grid, side * lateral, self.r_robot + self.margin / 4)
 
     def _frame(self, side: int):
         """The track's frame with its normal towards `side` (detour.py's frame)."""

@@ -54,6 +54,25 @@ class Walls:
         first = np.flatnonzero(inside & ~np.r_[False, inside[:-1]])
         return [(float(s[i]), (float(points[i, 0]), float(points[i, 1]))) for i in first]
 
+    def room_along(self, track, s, side: int, clear_m: float) -> np.ndarray:
+        """At arc lengths s of the track (a PathIndex), how far towards `side` (+1 left) along its
+        normal the robot's centre may go and keep clear_m from the first wall; never below the
+        track itself (where the track runs near a wall, the planner stops short of it)."""
+        px, py, nx, ny = track.frame_at(s)
+        return np.maximum(self.along(px, py, side * nx, side * ny) - clear_m, 0.0)
+
+    def closest_pass(self, track, s, n, within_m: float) -> float | None:
+        """The least distance to a wall of the points at arc lengths s and offsets n (towards the
+        left) of the track, where it is under within_m and nearer than the track's own point there;
+        None if nowhere."""
+        x, y, nx, ny = track.frame_at(np.minimum(np.maximum(s, 0.0), track.length_m))
+        gaps = self.distances(np.stack((x + n * nx, y + n * ny), axis=1))
+        close = gaps < within_m
+        if not close.any():
+            return None  # the common case, within the control cycle's budget
+        close[close] = gaps[close] < self.distances(np.stack((x[close], y[close]), axis=1)) - 1e-3
+        return float(np.min(gaps[close])) if close.any() else None
+
     def near(self, point, within_m: float = WALL_ECHO_M) -> bool:
         """Whether a point lies within `within_m` of a wall."""
         if self.empty:
