@@ -14,18 +14,20 @@ def add_parser(subparsers):
     parser = subparsers.add_parser(
         "tune", help="tune the controllers' parameters on training seeds",
         description="Search each controller's own parameters with Optuna's TPE, the same budget for every one, "
-                    "on training cases (the lab, seeds kiwi eval's tables do not use), and write one complete "
-                    "config file per controller for `kiwi eval --tuned DIR`.")
+                    "on training cases (the lab, seeds kiwi eval's tables do not use), and write one overlay "
+                    "per controller (its searched keys, laid over the config by `kiwi eval --tuned DIR`).")
     parser.add_argument("--controllers", default=",".join(SEARCH_SPACES),
                         help=f"comma-separated of {', '.join(SEARCH_SPACES)} (default all)")
     parser.add_argument("--trials", type=int, default=40, help="evaluations per controller (default 40), 2-1000")
     parser.add_argument("--training-seeds", default=",".join(map(str, default.seeds)), metavar="LIST",
                         help=f"comma-separated seeds of the training runs (default {','.join(map(str, default.seeds))})")
-    parser.add_argument("--scenarios", default=",".join(default.scenarios))
-    parser.add_argument("--disturbances", default=",".join(default.disturbances))
+    parser.add_argument("--scenarios", default=",".join(default.scenarios),
+                        help=f"the training paths (default {','.join(default.scenarios)})")
+    parser.add_argument("--disturbances", default=",".join(default.disturbances),
+                        help=f"the training disturbances (default {','.join(default.disturbances)})".replace("%", "%%"))
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
     parser.add_argument("--sampler-seed", type=int, default=1, help="the search's own seed (default 1)")
-    parser.add_argument("--out", default="config/tuned", help="directory for CONTROLLER.toml (default config/tuned)")
+    parser.add_argument("--out", default="config/tuned", help="directory for the overlays CONTROLLER.toml (default config/tuned)")
     parser.set_defaults(func=run)
     return parser
 
