@@ -4,15 +4,15 @@ import math
 import pathlib
 import random
 import re
+import statistics
 import subprocess
 import sys
 
 import pytest
 from scipy import stats
 
-from host.control.config import _RANGES, DEFAULT_PATH, config_from_dict, load_controller_config
+from host.control.config import _RANGES, load_controller_config
 from host.eval.intervals import mean_interval, ratio_interval
-from host.eval.tuned_file import substitute
 from host.eval.tuning import SEARCH_SPACES, TrainingSet, base_data, case_objective, load_tuned, tune, with_values
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -42,19 +42,55 @@ def test_every_search_space_is_its_controllers_own_and_within_the_config_ranges(
             assert others == [], f"{key} is also read by {others}: tuning it for one would move another"
 
 
-def test_substitute_sets_the_values_and_keeps_the_comments():
-    text = DEFAULT_PATH.read_text()
-    out = substitute(text, {"pid.kp": 2.5, "mpc.horizon_steps": 30, "mrac.sigma": 1e-05})
-    cfg = config_from_dict(__import__("tomllib").loads(out))
-    assert cfg["pid.kp"] == 2.5 and cfg["mpc.horizon_steps"] == 30 and cfg["mrac.sigma"] == pytest.approx(1e-5)
-    assert cfg["pid.ki"] == load_controller_config()["pid.ki"]
-    assert out.count("\n") == text.count("\n") and "# target steps per (m/s)" in out
-    changed = [a for a, b in zip(text.splitlines(), out.splitlines()) if a != b]
-    assert len(changed) == 3
-    with pytest.raises(ValueError, match="pid.nope"):
-        substitute(text, {"pid.nope": 1.0})
-    with pytest.raises(ValueError, match="kp is in the config text 0 times"):
-        substitute(text, {"mrac.kp": 1.0})  # a key of another table is not this one
+def test_an_overlay_groups_its_tables_and_reads_back_exactly(tmp_path):
+    from host.eval.tuned_file import tuned_text
+    from host.eval.tuning import TuningResult
+
+    hand = {"mpc.horizon_steps": 20, "mpc.move_weight": 0.02, "mrac.sigma": 0.1}
+    best = {"mpc.horizon_steps": 13, "mrac.sigma": 2.5e-05, "mpc.move_weight": 0.14}  # tables interleaved
+    result = TuningResult("mpc", hand, best, -0.5, -0.6, 40, failed_runs=3)
+    text = tuned_text(result, TrainingSet(), "kiwi tune")
+    assert text.count("[mpc]") == 1 and text.count("[mrac]") == 1
+    assert "3 runs of the search failed" in text and "# hand-set 20" in text
+    read = __import__("tomllib").loads(text)
+    assert read["mpc"]["horizon_steps"] == 13 and isinstance(read["mpc"]["horizon_steps"], int)
+    assert read["mpc"]["move_weight"] == 0.14 and read["mrac"]["sigma"] == pytest.approx(2.5e-05)
+
+
+def test_the_baselines_defaults_are_their_overlays_and_fapcs_are_not():
+    """config/controller.toml says its baselines' values are the search's, FAPC's hand-set."""
+    defaults = load_controller_config()
+    for controller in ("pid", "pdc", "mpc", "mrac"):
+        cfg = load_tuned(ROOT / "config" / "tuned" / f"{controller}.toml", controller)
+        assert {k: cfg[k] for k in SEARCH_SPACES[controller]} == {k: defaults[k] for k in SEARCH_SPACES[controller]}
+    fapc = load_tuned(ROOT / "config" / "tuned" / "fapc.toml", "fapc")
+    assert any(fapc[k] != defaults[k] for k in SEARCH_SPACES["fapc"])
+
+
+def test_fapcs_variants_take_fapcs_overlay(tmp_path):
+    from host.commands.eval import _config_sources
+
+    (tmp_path / "fapc.toml").write_text("[feedback]\nke = 2.0\n")
+    sources = _config_sources(["fapc-nopredict", "fapc-noadapt", "pid"], None, str(tmp_path))
+    assert sources["fapc-nopredict"] == (None, str(tmp_path / "fapc.toml")) == sources["fapc-noadapt"]
+    assert sources["pid"] == (None, None)
+
+
+def test_eval_markdown_prints_one_seed_and_names_the_world(tmp_path):
+    document = dict(world="empty", localized=False, seeds=[5], configs={"fapc": "a", "pid": "b"},
+                    table=[dict(scenario="line", disturbance="none", controller=c, rms_xtrack_cm=v,
+                                rms_xtrack_cm_low=None, rms_xtrack_cm_high=None) for c, v in (("fapc", 0.2), ("pid", 0.4))],
+                    ratios=[dict(scenario="line", disturbance="none", ratio=0.5, ratio_low=None, ratio_high=None,
+                                 best_baseline="pid")])
+    (tmp_path / "eval.json").write_text(json.dumps(document))
+    out = subprocess.run([sys.executable, str(ROOT / "tools" / "eval_markdown.py"), str(tmp_path / "eval.json")],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.startswith("empty, odometry alone; seeds 5-5 (1)")
+    assert "| line, none | 0.20 | 0.40 | 0.50 pid |" in out.stdout
+    against = subprocess.run([sys.executable, str(ROOT / "tools" / "eval_markdown.py"), str(tmp_path / "eval.json"),
+                              "--against", str(tmp_path / "eval.json")], capture_output=True, text=True, timeout=60)
+    assert "| fapc | 1 | 1.000 | 1.00-1.00 |" in against.stdout
 
 
 def test_an_overlay_holds_only_its_controllers_keys(tmp_path):
@@ -127,6 +163,30 @@ def test_ratio_interval_holds_the_ratio_and_narrows_with_pairing():
     assert high_u - low_u > high - low
     with pytest.raises(ValueError):
         ratio_interval([1.0], [1.0, 2.0])
+    with pytest.raises(ValueError):
+        ratio_interval([1.0])
+
+
+def test_the_ratio_is_to_the_least_baseline_and_its_interval_carries_the_choice():
+    rng = random.Random(5)
+    common = [rng.uniform(0.5, 2.0) for _ in range(10)]
+    mine = [0.5 * c for c in common]
+    near = [c * rng.uniform(0.9, 1.1) for c in common]  # two baselines about level
+    other = [c * rng.uniform(0.9, 1.1) for c in common]
+    far = [3.0 * c for c in common]
+    ratio, low, high = ratio_interval(mine, near, other, far)
+    assert ratio == pytest.approx(statistics.fmean(mine) / min(statistics.fmean(near), statistics.fmean(other)))
+    assert low < ratio < high
+    # Each resample divides by its own least baseline: the statistic is the largest of the ratios.
+    import numpy as np
+
+    from host.eval.intervals import _ratio_to_least
+
+    resamples = np.random.default_rng(1).integers(0, 10, size=(500, 10))
+    pick = [np.asarray(x)[resamples] for x in (mine, near, other, far)]
+    each = [pick[0].mean(axis=-1) / b.mean(axis=-1) for b in pick[1:]]
+    assert np.allclose(_ratio_to_least(*pick), np.max(each, axis=0))
+    assert (np.argmax(each, axis=0) == 0).any() and (np.argmax(each, axis=0) == 1).any()  # both are the least at times
 
 
 def test_kiwi_tune_writes_a_config_eval_takes(tmp_path):
@@ -161,6 +221,8 @@ def test_kiwi_tune_writes_a_config_eval_takes(tmp_path):
     (["tune", "--training-seeds", "1,x"], "--training-seeds '1,x' must be comma-separated whole numbers"),
     (["tune", "--training-seeds", "0"], "--training-seeds must be 1 or more seeds"),
     (["tune", "--controllers", "open"], "unknown controller 'open'"),
+    (["tune", "--sampler-seed", "-1"], "--sampler-seed -1 must be within 0-4294967295"),
+    (["tune", "--controller-config", "/nonexistent.toml"], "/nonexistent.toml: no such file"),
     (["eval", "--tuned", "/nonexistent/tuned"], "--tuned /nonexistent/tuned: no such directory"),
 ])
 def test_bad_tuning_input_is_one_line(args, message):

@@ -27,6 +27,11 @@ def add_parser(subparsers):
                         help=f"the training disturbances (default {','.join(default.disturbances)})".replace("%", "%%"))
     parser.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
     parser.add_argument("--sampler-seed", type=int, default=1, help="the search's own seed (default 1)")
+    parser.add_argument("--controller-config", default=None, metavar="FILE",
+                        help="the config the search starts from and lays its values over (default "
+                             "config/controller.toml, whose baselines' values are this search's own: to repeat it "
+                             "from the hand-set ones, `git show 5a62053:config/controller.toml > hand-set.toml`)")
+    parser.add_argument("--robot", default=None, metavar="FILE")
     parser.add_argument("--out", default="config/tuned", help="directory for the overlays CONTROLLER.toml (default config/tuned)")
     parser.set_defaults(func=run)
     return parser
@@ -51,7 +56,9 @@ def run(args) -> int:
     from host.commands.eval import _pick
     from host.eval.cases import DISTURBANCES, SCENARIOS
     from host.eval.tuned_file import tuned_text
+    from host.control.config import config_from_dict
     from host.eval.tuning import SEARCH_SPACES, TrainingSet, base_data, tune
+    from host.robot import load_robot
 
     controllers = _pick(args.controllers, list(SEARCH_SPACES), "controller")
     training = TrainingSet(tuple(_pick(args.scenarios, list(SCENARIOS), "scenario")),
@@ -59,8 +66,12 @@ def run(args) -> int:
                            _seeds(args.training_seeds))
     if not 2 <= args.trials <= 1000 or not 1 <= args.jobs <= 16:
         raise CliError("--trials must be 2-1000 and --jobs 1-16")
+    if not 0 <= args.sampler_seed <= 2**32 - 1:
+        raise CliError(f"--sampler-seed {args.sampler_seed} must be within 0-{2**32 - 1}")
     out = output_folder("--out", args.out)
-    data = base_data()
+    data = base_data(args.controller_config)
+    config_from_dict(data, args.controller_config or "config/controller.toml")  # a bad file: one line, now
+    load_robot(args.robot)
     command = "kiwi tune " + " ".join(sys.argv[2:]) if sys.argv[1:2] == ["tune"] else "kiwi tune"
 
     def progress(controller, number, score, best):
@@ -70,14 +81,15 @@ def run(args) -> int:
     print(f"training: {len(training.cases())} runs an evaluation, {args.trials} evaluations a controller")
     with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
         for controller in controllers:
-            result = tune(controller, pool, args.trials, training, data, sampler_seed=args.sampler_seed,
-                          on_trial=progress)
+            result = tune(controller, pool, args.trials, training, data, robot_path=args.robot,
+                          sampler_seed=args.sampler_seed, on_trial=progress)
             if sys.stderr.isatty():
                 sys.stderr.write("\n")
             path = out / f"{controller}.toml"
             path.write_text(tuned_text(result, training, command), encoding="utf-8")
             verdict = "tuned" if result.improved else "hand-set kept"
             gain = 100 * (1 - math.exp(result.best_objective - result.hand_set_objective))
+            failed = f", {result.failed_runs} runs failed" if result.failed_runs else ""
             print(f"{controller:5} {verdict:14} objective {result.hand_set_objective:.4f} -> {result.best_objective:.4f} "
-                  f"(geometric-mean RMS {gain:.1f} % lower)  {path}")
+                  f"(geometric-mean RMS {gain:.1f} % lower{failed})  {path}")
     return 0

@@ -23,23 +23,24 @@ def mean_interval(values: list[float], level: float = LEVEL) -> tuple[float, flo
     return mean, max(0.0, float(low)), float(high)  # an error is never below 0: a wide spread is cut there
 
 
-def ratio_interval(mine: list[float], theirs: list[float], level: float = LEVEL,
+def ratio_interval(mine: list[float], *baselines: list[float], level: float = LEVEL,
                    seed: int = 0) -> tuple[float, float | None, float | None]:
-    """(ratio, low, high) of mean(mine) / mean(theirs), the seeds paired (run i of each under the
-    same seed's disturbances), by scipy's bias-corrected bootstrap over the seeds."""
+    """(ratio, low, high) of mean(mine) over the least of the baselines' means, the seeds paired
+    (run i of each under the same seed's disturbances), by scipy's bias-corrected bootstrap over
+    the seeds; each resample takes its own least baseline, so the interval carries the choice."""
     import numpy as np
     from scipy import stats
 
-    if len(mine) != len(theirs) or not mine:
-        raise ValueError("the ratio's two sides need the same seeds")
-    ratio = statistics.fmean(mine) / statistics.fmean(theirs)
+    if not baselines or not mine or any(len(b) != len(mine) for b in baselines):
+        raise ValueError("the ratio needs one or more baselines with the same seeds as it")
+    ratio = statistics.fmean(mine) / min(statistics.fmean(b) for b in baselines)
     if len(mine) < 2:
         return ratio, None, None
-    a, b = np.asarray(mine, float), np.asarray(theirs, float)
-    if np.all(a == a[0]) and np.all(b == b[0]):
+    samples = tuple(np.asarray(x, float) for x in (mine, *baselines))
+    if all(np.all(x == x[0]) for x in samples):
         return ratio, ratio, ratio
     for method in ("BCa", "percentile"):  # BCa degenerates on near-constant samples; then the percentiles
-        result = stats.bootstrap((a, b), _ratio_of_means, paired=True, vectorized=True, confidence_level=level,
+        result = stats.bootstrap(samples, _ratio_to_least, paired=True, vectorized=True, confidence_level=level,
                                  n_resamples=BOOTSTRAP_RESAMPLES, method=method,
                                  random_state=np.random.default_rng(seed))
         low, high = result.confidence_interval
@@ -48,5 +49,8 @@ def ratio_interval(mine: list[float], theirs: list[float], level: float = LEVEL,
     return ratio, float(low), float(high)
 
 
-def _ratio_of_means(x, y, axis=-1):
-    return x.mean(axis=axis) / y.mean(axis=axis)
+def _ratio_to_least(mine, *baselines, axis=-1):
+    import numpy as np
+
+    least = np.min(np.stack([b.mean(axis=axis) for b in baselines]), axis=0)
+    return mine.mean(axis=axis) / least

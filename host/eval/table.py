@@ -48,8 +48,9 @@ def format_table(rows: list[dict]) -> str:
 
 
 def ratios(rows: list[dict], disturbances, focus: str = "fapc") -> list[dict]:
-    """FAPC's mean RMS cross-track error over the best baseline's (the least mean; `open` and FAPC's
-    own variants are not baselines), per scenario and disturbance, with a paired 95 % interval."""
+    """FAPC's mean RMS cross-track error over the best baseline's (the least mean over the seeds all
+    ran; `open` and FAPC's own variants are not baselines), per scenario and disturbance, with a
+    paired 95 % interval in which each resample picks its own best."""
     from host.eval.intervals import ratio_interval
 
     out = []
@@ -61,12 +62,16 @@ def ratios(rows: list[dict], disturbances, focus: str = "fapc") -> list[dict]:
                       and not c.startswith(focus) and c != "open"]
             if not (mine and others):
                 continue
-            best = min(others, key=lambda r: r["rms_xtrack_cm"])
-            seeds = sorted(set(mine["rms_by_seed"]) & set(best["rms_by_seed"]))
+            seeds = sorted(set(mine["rms_by_seed"]).intersection(*(o["rms_by_seed"] for o in others)))
+            if not seeds:
+                continue
+            best = min(others, key=lambda r: statistics.fmean(r["rms_by_seed"][s] for s in seeds))
             ratio, low, high = ratio_interval([mine["rms_by_seed"][s] for s in seeds],
-                                              [best["rms_by_seed"][s] for s in seeds])
-            out.append(dict(scenario=scenario, disturbance=d, controller=focus, rms_xtrack_cm=mine["rms_xtrack_cm"],
-                            best_baseline=best["controller"], best_rms_xtrack_cm=best["rms_xtrack_cm"],
+                                              *([o["rms_by_seed"][s] for s in seeds] for o in others))
+            out.append(dict(scenario=scenario, disturbance=d, controller=focus,
+                            rms_xtrack_cm=statistics.fmean(mine["rms_by_seed"][s] for s in seeds),
+                            best_baseline=best["controller"],
+                            best_rms_xtrack_cm=statistics.fmean(best["rms_by_seed"][s] for s in seeds),
                             ratio=ratio, ratio_low=low, ratio_high=high, seeds=len(seeds)))
     return out
 

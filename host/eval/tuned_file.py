@@ -1,14 +1,12 @@
-"""A tuned controller's values as a TOML overlay, and setting values in a config file's text.
+"""A tuned controller's values as a TOML overlay: its searched keys by table, a header saying how.
 
-Both write TOML by hand: the standard library reads it but does not write it. `substitute` sets
-values in place so that the comments saying where each hand-set number came from are kept.
+Written by hand: the standard library reads TOML but does not write it, and the overlay is flat
+tables of numbers with a comment each. Values are written to 6 significant figures; the header's
+objective is of the search's own (unrounded) values.
 """
 from __future__ import annotations
 
-import re
-
-_TABLE = re.compile(r"^\s*\[([A-Za-z0-9_.-]+)\]\s*(#.*)?$")
-_ENTRY = re.compile(r"^(\s*)([A-Za-z0-9_-]+)(\s*=\s*)([^#\n]*?)(\s*#.*)?$")
+from host.eval.tuning import RMS_CAP_CM
 
 
 def _literal(value) -> str:
@@ -18,29 +16,6 @@ def _literal(value) -> str:
         return str(value)
     text = f"{float(value):.6g}"
     return text if any(c in text for c in ".en") else text + ".0"  # a float stays a TOML float
-
-
-def substitute(text: str, values: dict) -> str:
-    """`text` with each "table.key" of `values` set; ValueError if a key is not in the text once."""
-    seen: dict[str, int] = {}
-    table = ""
-    lines = []
-    for line in text.splitlines(keepends=True):
-        body, newline = (line[:-1], "\n") if line.endswith("\n") else (line, "")
-        heading = _TABLE.match(body)
-        entry = None if heading else _ENTRY.match(body)
-        if heading:
-            table = heading.group(1)
-        elif entry and f"{table}.{entry.group(2)}" in values:
-            key = f"{table}.{entry.group(2)}"
-            seen[key] = seen.get(key, 0) + 1
-            indent, name, equals, _, comment = entry.groups()
-            body = f"{indent}{name}{equals}{_literal(values[key])}{comment or ''}"
-        lines.append(body + newline)
-    for key in values:
-        if seen.get(key, 0) != 1:
-            raise ValueError(f"{key} is in the config text {seen.get(key, 0)} times, not once")
-    return "".join(lines)
 
 
 def tuned_text(result, training, command: str) -> str:
@@ -55,14 +30,15 @@ def tuned_text(result, training, command: str) -> str:
         f"# Objective (mean log RMS cross-track cm): hand-set {result.hand_set_objective:.4f}, "
         f"tuned {result.best_objective:.4f}.",
     ]
+    if result.failed_runs:
+        lines.append(f"# {result.failed_runs} runs of the search failed (counted as {RMS_CAP_CM:g} cm).")
     if not changed:
         lines.append("# The search did no better than the hand-set values: they are kept.")
-    table = None
+    tables: dict[str, list[str]] = {}
     for key, value in result.best.items():
-        name_table, _, name = key.partition(".")
-        if name_table != table:
-            lines += ["", f"[{name_table}]"]
-            table = name_table
+        table, _, name = key.partition(".")
         note = f"  # hand-set {_literal(result.hand_set[key])}" if key in changed else "  # hand-set, kept"
-        lines.append(f"{name} = {_literal(value)}{note}")
+        tables.setdefault(table, []).append(f"{name} = {_literal(value)}{note}")
+    for table, entries in tables.items():
+        lines += ["", f"[{table}]", *entries]
     return "\n".join(lines) + "\n"

@@ -47,7 +47,6 @@ SEARCH_SPACES = {
 }
 # A run's RMS error counts at most this in the objective: a run that diverges is bad enough.
 RMS_CAP_CM = 100.0
-FAILED_OBJECTIVE = math.log(RMS_CAP_CM)
 
 
 @dataclass(frozen=True)
@@ -70,6 +69,7 @@ class TuningResult:
     best_objective: float
     trials: int
     history: list = field(default_factory=list)  # (trial number, objective, values)
+    failed_runs: int = 0      # runs that raised (an infeasible LMI, a diverging run), counted at the cap
 
     @property
     def improved(self) -> bool:
@@ -119,8 +119,11 @@ def case_objective(rms_cm: list[float]) -> float:
 
 
 def _evaluate(args):
-    """One training run in a worker: its RMS cross-track error in cm (the cap if it failed)."""
+    """One training run in a worker: (its RMS cross-track error in cm, None), or (the cap, the
+    reason) if the trial's values made it fail."""
     import warnings
+
+    import numpy as np
 
     from host.control.pdc import synthesize
     from host.eval.runner import run_case
@@ -134,9 +137,12 @@ def _evaluate(args):
         gains = synthesize(robot, cfg)[0] if controller == "pdc" else None
         metrics, _, _ = run_case(controller, scenario, disturbance, robot, cfg, seed, gains, world=world)
         rms = metrics["rms_xtrack_cm"]
-        return rms if math.isfinite(rms) else RMS_CAP_CM
-    except Exception:  # an infeasible LMI or a diverging run: the worst score, the search moves on
-        return RMS_CAP_CM
+        return (rms, None) if math.isfinite(rms) else (RMS_CAP_CM, "not finite")
+    # What a trial's values can cause (an infeasible LMI is a ValueError, a diverging run an
+    # arithmetic or linear-algebra error): the worst score, counted; any other error is a fault
+    # of the code and stops the search.
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as exc:
+        return RMS_CAP_CM, f"{type(exc).__name__}: {exc}"
 
 
 def _suggest(trial, space: dict) -> dict:
@@ -166,12 +172,15 @@ def tune(controller: str, pool, trials: int, training: TrainingSet = TrainingSet
     study = optuna.create_study(direction="minimize", sampler=sampler)
     study.enqueue_trial({k: (int(v) if space[k][3] else float(v)) for k, v in hand_set.items()})
     history = []
+    failed = [0]
 
     def objective(trial):
         values = _suggest(trial, space)
         trial_data = with_values(data, values)
         jobs = [(controller, s, d, seed, trial_data, robot_path, training.world) for s, d, seed in training.cases()]
-        score = case_objective(list(pool.map(_evaluate, jobs)))
+        runs = list(pool.map(_evaluate, jobs))
+        failed[0] += sum(reason is not None for _, reason in runs)
+        score = case_objective([rms for rms, _ in runs])
         history.append((trial.number, score, values))
         if on_trial is not None:
             on_trial(controller, trial.number, score, min(h[1] for h in history))
@@ -182,4 +191,4 @@ def tune(controller: str, pool, trials: int, training: TrainingSet = TrainingSet
     best = study.best_trial
     best_values = dict(hand_set) if best.value >= hand_set_objective else {k: best.params[k] for k in space}
     return TuningResult(controller, hand_set, best_values, hand_set_objective, min(best.value, hand_set_objective),
-                        trials, history)
+                        trials, history, failed[0])
