@@ -42,6 +42,24 @@ def test_every_search_space_is_its_controllers_own_and_within_the_config_ranges(
             assert others == [], f"{key} is also read by {others}: tuning it for one would move another"
 
 
+def test_nothing_else_in_the_host_reads_a_searched_key():
+    """Beyond the controller's own modules, the config's ranges and the search itself, only the
+    cloud's gain synthesis (FAPC's reference model and the PDC's LMIs: the same controllers' own
+    settings) and the cloud robot's no-adaptation switch (FAPC's rates) read a searched key."""
+    allowed = {f"host/control/{f}" for files in READERS.values() for f in files} | {
+        "host/control/config.py", "host/eval/tuning.py", "host/cloud/service/gains_math.py",
+        "host/cloud/robot/control.py"}
+    keys = {key for space in SEARCH_SPACES.values() for key in space}
+    readers = {}
+    for path in (ROOT / "host").rglob("*.py"):
+        text, rel = path.read_text(), path.relative_to(ROOT).as_posix()
+        for key in keys:
+            table, _, name = key.partition(".")
+            if f'"{key}"' in text or f'f"{table}.{{k}}"' in text and f'"{name}"' in text:
+                readers.setdefault(rel, []).append(key)
+    assert {rel: ks for rel, ks in readers.items() if rel not in allowed} == {}
+
+
 def test_an_overlay_groups_its_tables_and_reads_back_exactly(tmp_path):
     from host.eval.tuned_file import tuned_text
     from host.eval.tuning import TuningResult
