@@ -361,16 +361,16 @@ class AvoidancePlanner:
         """Another obstacle echoing on the detour itself (two close together): passed on the
         detour's side, the detour is merged round it (or, wider than there is room for, a safe
         stop); on the other side, once the robot is abeam the one it is passing, a detour of its
-        own starts from here. True if re-planned."""
+        own starts from here; before that, the detour under way is merged round it on its own side
+        (one detour round both), or stops where there is no room for that. True if re-planned."""
         self._heading = pose[2]
-        if self._choose_side(obstacle, motion) == self._side:
-            self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True)
-            return True
         passing = self._avoiding
-        if passing is None or self._s_track >= self._on_track((passing.x_m, passing.y_m))[0]:
+        if self._choose_side(obstacle, motion) != self._side and (
+                passing is None or self._s_track >= self._on_track((passing.x_m, passing.y_m))[0]):
             self._plan_detour(t, pose, obstacle, motion)
             return True
-        return False
+        self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True)
+        return True
 
     def _plan_for_known(self, t: float, pose, inside_m: float = 0.0) -> bool:
         """On the track: the nearest known obstacle that reaches the corridor within the safety
@@ -620,9 +620,10 @@ class AvoidancePlanner:
         need = self._need(obstacle, side)
         if need < WIDEN_M:
             return  # it clears the corridor after all (a wall beside the path)
-        if keep_side and obstacle is self._avoiding:
-            # An estimate that grew once tends to grow again as the robot closes in: widen by
-            # as much again, so the robot is not always one re-plan behind.
+        if keep_side and obstacle is self._avoiding and not obstacle.fitted:
+            # An estimate of the assumed size that grew once tends to grow again as the robot
+            # closes in: widen by as much again, so the robot is not always one re-plan behind.
+            # A disc fitted to the echoes does not grow that way: it is taken as it is.
             need = max(need + (need - self._planned_need), self._planned_need + WIDEN_M)
         need = max(need, at_least_m)
         room, bound = self._room(obstacle, side, s_obs)
