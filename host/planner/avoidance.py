@@ -158,7 +158,7 @@ class AvoidancePlanner:
         self._side = 0
         self._planned_need = 0.0
         self._ends_beside: str | None = None  # the detour under way cannot rejoin before the end: why
-        self._planned_for: list[Obstacle] = []   # every obstacle a detour was planned around
+        self._planned_for: list[Obstacle] = []   # every obstacle the detour under way was planned around
         self._offsets: list[tuple[float, float]] = []   # the detour in the track's frame: (s, offset towards _side)
         self._pending = None                             # a detour planned, its speed profile not yet made
         self.planned_path: list[tuple[float, float]] = []  # the latest detour's points
@@ -224,6 +224,9 @@ class AvoidancePlanner:
                 self._stop(t, pose, self._ends_beside)
                 return
             self.mode = "track"
+            # The next detour starts its own list: an obstacle passed on this one and met again
+            # on a later stretch of the track (a crossing or closed track) is one to plan for there.
+            self._planned_for = []
             self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))
             if self._plan_for_known(t, pose):
                 return
@@ -317,6 +320,14 @@ class AvoidancePlanner:
             elif self._beside(lateral, s_hit, s_robot) and obstacle is not self._avoiding \
                     and not any(obstacle is p for p in self._planned_for) and self._other_on_detour(t, pose, obstacle, motion):
                 pass
+            elif self._beside(lateral, s_hit, s_robot) and any(obstacle is p for p in self._planned_for) \
+                    and self._choose_side(obstacle, motion) == self._side:
+                # An echo of an obstacle the detour was chained round, on its side, too close
+                # beside it (the detour keeps a quarter of the margin from each disc it goes
+                # round, its echoes stop it within half): merged wider round it by what it lacks.
+                short = self.r_robot + self.margin / 2 - abs(lateral)
+                self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True,
+                                  at_least_m=self._need(obstacle, self._side) + short + WIDEN_M)
             elif self._beside(lateral, s_hit, s_robot):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
                 # stop while there is room, rather than wait for it to come dead ahead. What lies

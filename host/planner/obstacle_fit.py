@@ -20,6 +20,7 @@ FIT_MAX_ECHOES = 40    # the latest ones: the nearest, best placed
 FIT_MAX_CHI = 3.0      # the weighted residuals' RMS beyond which the echoes are not of one disc
 FIT_MAX_SIGMA_R_M = 0.04  # a radius the echoes leave looser than this is not taken
 FIT_STEPS = 8
+SETTLED_STEP_M = 1e-4  # a step this small: the fit has settled
 START_RADII_M = (0.06, 0.15, 0.3, 0.45)  # the benchmark's and the issue's sizes: 0.05-0.40 m
 JACOBIAN_STEP_M = 1e-5
 JACOBIAN_STEPS = np.eye(3) * JACOBIAN_STEP_M
@@ -68,12 +69,10 @@ def fit_circle(points, origins, start, cone_half_rad, fresh: bool = True):
     starts = [np.asarray(start, dtype=float)]
     if fresh:
         starts += [np.array([*(p[near] + axes[near] * r0), r0]) for r0 in START_RADII_M]
-    best = None
-    for q in starts:
-        q, r, cost = _descend(residuals, q)
-        if best is None or cost < best[2]:
-            best = (q, r, cost)
-    q, r, cost = best
+    # Every start descends at once (one evaluation for all): the best is kept.
+    qs, rs, costs = _descend(residuals, np.array(starts))
+    best = int(np.argmin(np.where(np.isfinite(costs), costs, np.inf)))
+    q, r, cost = qs[best], rs[best], float(costs[best])
     chi = math.sqrt(cost / len(ranges))
     if not np.all(np.isfinite(q)):
         return None, start
@@ -92,27 +91,34 @@ def fit_circle(points, origins, start, cone_half_rad, fresh: bool = True):
 
 
 def _descend(residuals, q):
-    """Damped Gauss-Newton (Levenberg-Marquardt) steps from q: (q, residuals, cost)."""
-    damping = 1e-3
+    """Damped Gauss-Newton (Levenberg-Marquardt) steps from each disc of q (k, 3), side by side:
+    (q, residuals, cost) for each."""
+    q = q.copy()
+    damping = np.full(len(q), 1e-3)
     r = residuals(q)
-    cost = float(r @ r)
+    cost = np.einsum("km,km->k", r, r)
+    settled = np.zeros(len(q), dtype=bool)
     for _ in range(FIT_STEPS):
-        jac = _jacobian(residuals, q, r)
-        jtj = jac.T @ jac
-        step = np.linalg.solve(jtj + damping * np.diag(np.diag(jtj) + 1e-9), -jac.T @ r)
+        jac = _jacobian(residuals, q, r)                      # (k, m, 3)
+        jtj = np.einsum("kmi,kmj->kij", jac, jac)
+        grad = np.einsum("kmi,km->ki", jac, r)
+        diag = np.einsum("kii->ki", jtj)
+        lhs = jtj + (damping[:, None] * (diag + 1e-9))[:, :, None] * np.eye(3)
+        step = np.linalg.solve(lhs, -grad[:, :, None])[:, :, 0]
         trial = q + step
-        trial[2] = max(trial[2], LEAST_RADIUS_M)
+        trial[:, 2] = np.maximum(trial[:, 2], LEAST_RADIUS_M)
         r_trial = residuals(trial)
-        cost_trial = float(r_trial @ r_trial)
-        if cost_trial < cost:
-            q, r, cost, damping = trial, r_trial, cost_trial, damping * 0.3
-            if np.max(np.abs(step)) < 1e-4:
-                break
-        else:
-            damping *= 10.0
+        cost_trial = np.einsum("km,km->k", r_trial, r_trial)
+        better = cost_trial < cost
+        q[better], r[better], cost[better] = trial[better], r_trial[better], cost_trial[better]
+        damping = np.where(better, damping * 0.3, damping * 10.0)
+        settled |= np.max(np.abs(step), axis=1) < SETTLED_STEP_M
+        if settled.all():
+            break
     return q, r, cost
 
 
 def _jacobian(residuals, q, r):
-    """Forward differences, the three shifted discs in one evaluation."""
-    return ((residuals(q[None, :] + JACOBIAN_STEPS) - r) / JACOBIAN_STEP_M).T
+    """Forward differences, the three shifted discs of each in one evaluation: (..., m, 3)."""
+    shifted = residuals(q[..., None, :] + JACOBIAN_STEPS)     # (..., 3, m)
+    return np.swapaxes((shifted - r[..., None, :]) / JACOBIAN_STEP_M, -1, -2)

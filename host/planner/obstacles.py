@@ -45,7 +45,8 @@ class Obstacle:
         spread = max(math.hypot(px - self.x_m, py - self.y_m) for px, py in self.points)
         self.radius_m = max(self.assumed_radius_m, spread)
         # From the last fit's disc; from discs of a few sizes too at the first fit and every few
-        # echoes after (the last one may be a local best that more echoes leave).
+        # echoes after (the last one may be a local best that more echoes leave: warm starts
+        # alone lost 2 of 40 arrivals of room/nominal, seeds 1-40).
         fresh = self._best is None or n % FRESH_FIT_EVERY == 0
         start = self._best if self._best is not None else (self.x_m, self.y_m, self.assumed_radius_m)
         self._fit, self._best = fit_circle(self.points, self._froms, start, CONE_HALF_RAD, fresh)
