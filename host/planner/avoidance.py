@@ -158,7 +158,7 @@ class AvoidancePlanner:
         self._side = 0
         self._planned_need = 0.0
         self._ends_beside: str | None = None  # the detour under way cannot rejoin before the end: why
-        self._planned_for: list[Obstacle] = []   # every obstacle the detour under way was planned around
+        self._planned_for: list[Obstacle] = []   # every obstacle a detour was planned around
         self._offsets: list[tuple[float, float]] = []   # the detour in the track's frame: (s, offset towards _side)
         self._pending = None                             # a detour planned, its speed profile not yet made
         self.planned_path: list[tuple[float, float]] = []  # the latest detour's points
@@ -224,9 +224,6 @@ class AvoidancePlanner:
                 self._stop(t, pose, self._ends_beside)
                 return
             self.mode = "track"
-            # The next detour starts its own list: an obstacle passed on this one and met again
-            # on a later stretch of the track (a crossing or closed track) is one to plan for there.
-            self._planned_for = []
             self.events.append(AvoidanceEvent(t, "rejoined", dict(x_m=pose[0], y_m=pose[1])))
             if self._plan_for_known(t, pose):
                 return
@@ -661,8 +658,11 @@ class AvoidancePlanner:
         if passing is not None and passing is not obstacle and side != self._side and self.mode == "detour":
             # A slalom from beside the obstacle being passed: the path crosses over only beyond it.
             s_p, lat_p = self._on_track((passing.x_m, passing.y_m))
-            # Its echoes stop the robot within half the margin (_beside): the path keeps outside that.
-            keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2)
+            # Its echoes stop the robot within half the margin (_beside): the path keeps outside
+            # that, and outside what the estimate's centre may be off by (a disc fitted to the
+            # echoes is no larger than they show, and its echoes come at the keep-out's edge).
+            keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2
+                          + (min(passing.uncertainty_m, self.margin / 2) if passing.fitted else 0.0))
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
                                  n_here, widening=keep_side, previous=self._offsets if merge else None,
                                  keep_clear=keep_clear, n_reference=side * n_ref,

@@ -30,8 +30,7 @@ class Obstacle:
         # Where in its cone the echo came from is unknown: sideways it may be off by the cone's
         # half-width at that range. The nearest echo bounds it best.
         rng = math.hypot(point[0] - from_xy[0], point[1] - from_xy[1])
-        self._cone_uncertainty_m = min(self._cone_uncertainty_m, rng * CONE_HALF_TAN)
-        self.uncertainty_m = self._cone_uncertainty_m
+        self.uncertainty_m = min(self.uncertainty_m, rng * CONE_HALF_TAN)
         # The sonar sees the near surface: the centre lies an assumed radius beyond it, along the
         # ray from the robot. Averaged over the echoes.
         cx = cy = 0.0
@@ -51,10 +50,8 @@ class Obstacle:
         start = self._best if self._best is not None else (self.x_m, self.y_m, self.assumed_radius_m)
         self._fit, self._best = fit_circle(self.points, self._froms, start, CONE_HALF_RAD, fresh)
         if self._fit is not None:
-            fx, fy, fr, sigma_r, sigma_xy = self._fit
+            fx, fy, fr, sigma_r, _ = self._fit
             self.x_m, self.y_m, self.radius_m = fx, fy, fr + 2.0 * sigma_r
-            # The centre is then known to the fit's spread, not to a cone's width.
-            self.uncertainty_m = min(self.uncertainty_m, 2.0 * sigma_xy)
 
     @property
     def fitted(self) -> bool:
@@ -66,7 +63,7 @@ class Obstacle:
         self._fit = None
         self._best = None
         self.radius_m = self.assumed_radius_m
-        self._cone_uncertainty_m = self.uncertainty_m = float("inf")
+        self.uncertainty_m = float("inf")
 
     @property
     def origins(self) -> list:
