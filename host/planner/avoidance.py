@@ -527,6 +527,8 @@ class AvoidancePlanner:
                 point, origin = echo_point(pose, self.sensors[sensor], self.mount, reading)
                 if obstacle.near(point, JOIN_M) or self._wall_echo(pose, sensor, reading, point, origin):
                     continue  # the obstacle's own, or a known wall's (the walls bound the room above)
+                if any(o is not obstacle and o.near(point, JOIN_M) for o in self._planned_for):
+                    continue  # on a disc the detour under way already goes round (its keep-out holds it)
                 # Placed in the track's frame abeam the obstacle (along its normal and its tangent).
                 wx, wy = point[0] - px[2], point[1] - py[2]
                 n_p, along = wx * nx[2] + wy * ny[2], wx * ny[2] - wy * nx[2]
