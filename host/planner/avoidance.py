@@ -317,14 +317,6 @@ class AvoidancePlanner:
             elif self._beside(lateral, s_hit, s_robot) and obstacle is not self._avoiding \
                     and not any(obstacle is p for p in self._planned_for) and self._other_on_detour(t, pose, obstacle, motion):
                 pass
-            elif self._beside(lateral, s_hit, s_robot) and any(obstacle is p for p in self._planned_for) \
-                    and self._choose_side(obstacle, motion) == self._side:
-                # An echo of an obstacle the detour was chained round, on its side, too close
-                # beside it (the detour keeps a quarter of the margin from each disc it goes
-                # round, its echoes stop it within half): merged wider round it by what it lacks.
-                short = self.r_robot + self.margin / 2 - abs(lateral)
-                self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True,
-                                  at_least_m=self._need(obstacle, self._side) + short + WIDEN_M)
             elif self._beside(lateral, s_hit, s_robot):
                 # Something on the detour itself (a wall that goes on beyond the obstacle's disc):
                 # stop while there is room, rather than wait for it to come dead ahead. What lies
@@ -369,16 +361,16 @@ class AvoidancePlanner:
         """Another obstacle echoing on the detour itself (two close together): passed on the
         detour's side, the detour is merged round it (or, wider than there is room for, a safe
         stop); on the other side, once the robot is abeam the one it is passing, a detour of its
-        own starts from here; before that, the detour under way is merged round it on its own side
-        (one detour round both), or stops where there is no room for that. True if re-planned."""
+        own starts from here. True if re-planned."""
         self._heading = pose[2]
+        if self._choose_side(obstacle, motion) == self._side:
+            self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True)
+            return True
         passing = self._avoiding
-        if self._choose_side(obstacle, motion) != self._side and (
-                passing is None or self._s_track >= self._on_track((passing.x_m, passing.y_m))[0]):
+        if passing is None or self._s_track >= self._on_track((passing.x_m, passing.y_m))[0]:
             self._plan_detour(t, pose, obstacle, motion)
             return True
-        self._plan_detour(t, pose, obstacle, motion, keep_side=True, merge=True)
-        return True
+        return False
 
     def _plan_for_known(self, t: float, pose, inside_m: float = 0.0) -> bool:
         """On the track: the nearest known obstacle that reaches the corridor within the safety
@@ -527,8 +519,6 @@ class AvoidancePlanner:
                 point, origin = echo_point(pose, self.sensors[sensor], self.mount, reading)
                 if obstacle.near(point, JOIN_M) or self._wall_echo(pose, sensor, reading, point, origin):
                     continue  # the obstacle's own, or a known wall's (the walls bound the room above)
-                if any(o is not obstacle and o.near(point, JOIN_M) for o in self._planned_for):
-                    continue  # on a disc the detour under way already goes round (its keep-out holds it)
                 # Placed in the track's frame abeam the obstacle (along its normal and its tangent).
                 wx, wy = point[0] - px[2], point[1] - py[2]
                 n_p, along = wx * nx[2] + wy * ny[2], wx * ny[2] - wy * nx[2]
@@ -630,10 +620,9 @@ class AvoidancePlanner:
         need = self._need(obstacle, side)
         if need < WIDEN_M:
             return  # it clears the corridor after all (a wall beside the path)
-        if keep_side and obstacle is self._avoiding and not obstacle.fitted:
-            # An estimate of the assumed size that grew once tends to grow again as the robot
-            # closes in: widen by as much again, so the robot is not always one re-plan behind.
-            # A disc fitted to the echoes does not grow that way: it is taken as it is.
+        if keep_side and obstacle is self._avoiding:
+            # An estimate that grew once tends to grow again as the robot closes in: widen by
+            # as much again, so the robot is not always one re-plan behind.
             need = max(need + (need - self._planned_need), self._planned_need + WIDEN_M)
         need = max(need, at_least_m)
         room, bound = self._room(obstacle, side, s_obs)
@@ -660,11 +649,8 @@ class AvoidancePlanner:
         if passing is not None and passing is not obstacle and side != self._side and self.mode == "detour":
             # A slalom from beside the obstacle being passed: the path crosses over only beyond it.
             s_p, lat_p = self._on_track((passing.x_m, passing.y_m))
-            # Its echoes stop the robot within half the margin (_beside): the path keeps outside
-            # that, and outside what the estimate's centre may be off by (a disc fitted to the
-            # echoes is no larger than they show, and its echoes come at the keep-out's edge).
-            keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2
-                          + (min(passing.uncertainty_m, self.margin / 2) if passing.fitted else 0.0))
+            # Its echoes stop the robot within half the margin (_beside): the path keeps outside that.
+            keep_below = (s_p, side * lat_p, passing.radius_m + self.r_robot + self.margin / 2)
         offsets = detour_lateral(s_start, s_end, s_obs, need, s_obs - obstacle.radius_m - self.safety - self.mount,
                                  n_here, widening=keep_side, previous=self._offsets if merge else None,
                                  keep_clear=keep_clear, n_reference=side * n_ref,

@@ -4,21 +4,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from host.planner.obstacle_fit import fit_circle
 
-
-CONE_HALF_RAD = math.radians(11.0 / 2)  # the PING))) cone, paper section VI
-CONE_HALF_TAN = math.tan(CONE_HALF_RAD)
-FRESH_FIT_EVERY = 8
+CONE_HALF_TAN = math.tan(math.radians(11.0 / 2))  # the PING))) cone, paper section VI
 
 
 @dataclass
 class Obstacle:
-    """A circle fitted to the echoes. Until enough are in: centre an assumed radius behind the
-    echo points, radius at least the assumed one, grown to cover every point seen. Then the disc
-    whose near side inside each cone gives each echo's range (obstacle_fit.py), its radius the fit's
-    plus twice its standard deviation; where the echoes are not of one disc, or leave its size
-    loose, the first estimate stays."""
+    """A circle fitted to the echo points: centre behind the nearest point, radius at least the
+    assumed one, grown to cover every point seen."""
     points: list = field(default_factory=list)
     assumed_radius_m: float = 0.18
     x_m: float = 0.0
@@ -43,25 +36,9 @@ class Obstacle:
         self.x_m, self.y_m = cx / n, cy / n
         spread = max(math.hypot(px - self.x_m, py - self.y_m) for px, py in self.points)
         self.radius_m = max(self.assumed_radius_m, spread)
-        # From the last fit's disc; from discs of a few sizes too at the first fit and every few
-        # echoes after (the last one may be a local best that more echoes leave: warm starts
-        # alone lost 2 of 40 arrivals of room/nominal, seeds 1-40).
-        fresh = self._best is None or n % FRESH_FIT_EVERY == 0
-        start = self._best if self._best is not None else (self.x_m, self.y_m, self.assumed_radius_m)
-        self._fit, self._best = fit_circle(self.points, self._froms, start, CONE_HALF_RAD, fresh)
-        if self._fit is not None:
-            fx, fy, fr, sigma_r, _ = self._fit
-            self.x_m, self.y_m, self.radius_m = fx, fy, fr + 2.0 * sigma_r
-
-    @property
-    def fitted(self) -> bool:
-        """Whether the disc is the one fitted to the echoes (else the first, assumed-size estimate)."""
-        return self._fit is not None
 
     def __post_init__(self):
         self._froms: list = []
-        self._fit = None
-        self._best = None
         self.radius_m = self.assumed_radius_m
         self.uncertainty_m = float("inf")
 
