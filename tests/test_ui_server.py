@@ -189,7 +189,11 @@ def test_the_sweep_merges_its_echoes_into_a_scan_of_the_first_obstacle(served):
     assert near, points
 
 
-def test_after_a_run_its_log_and_plot_download(served):
+def test_after_a_run_its_log_and_plot_download(served, monkeypatch):
+    # Of the downloads, not of the heartbeat (test_a_page_that_goes_silent_stops_the_run is): the
+    # unpaced run holds the interpreter most of the time, and on a loaded machine this test's own
+    # beats once came 0.3 s apart and stopped the run (CI, 3.16 s in). A wider allowance here.
+    monkeypatch.setattr("host.ui.runner.HEARTBEAT_TIMEOUT_S", 3.0)
     server, host, _hub = served(pace=False)
     assert httpx.get(server.url + "api/run/log.jsonl").status_code == 404
     with ws_client.connect(server.url.replace("http", "ws") + "ws") as ws:
