@@ -133,11 +133,10 @@ def run(args) -> int:
     robot = load_robot(args.robot)
     load_controller_config(args.controller_config)
     sources = _config_sources(controllers, args.controller_config, args.tuned)
-    for c, source in sources.items():
-        _config(c, source)  # a bad file is one line before any run starts
+    configs = {c: _config(c, source) for c, source in sources.items()}  # a bad file: one line, before any run
     load_world_option("--world", args.world)
     world = args.world
-    gains = synthesize(robot, _config("pdc", sources["pdc"]))[0] if "pdc" in controllers else None
+    gains = synthesize(robot, configs["pdc"])[0] if "pdc" in controllers else None
     jobs = [(c, s, d, seed, args.robot, sources[c], gains, world, seed == seeds[0])
             for s in scenarios for d in disturbances for c in controllers for seed in seeds]
     out = output_folder("--out", args.out)

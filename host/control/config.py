@@ -88,7 +88,8 @@ class ControllerConfig:
         return tuple(self.values["fuzzy.centers"])
 
 
-def _flatten(data: dict, source: str) -> dict:
+def flatten(data: dict, source: str) -> dict:
+    """{table: {key: value}} -> {"table.key": value}; ControllerConfigError if a top-level entry is not a table."""
     flat = {}
     for table, body in data.items():
         if not isinstance(body, dict):
@@ -99,7 +100,7 @@ def _flatten(data: dict, source: str) -> dict:
 
 
 def config_from_dict(data: dict, source: str = "<dict>") -> ControllerConfig:
-    flat = _flatten(data, source)
+    flat = flatten(data, source)
     known = set(_ALL_RANGES) | _LISTS | _ALL_BOOLS
     for key in flat:
         if key not in known:
@@ -131,8 +132,13 @@ def config_from_dict(data: dict, source: str = "<dict>") -> ControllerConfig:
     return ControllerConfig(flat, source)
 
 
-def load_controller_config(path=None) -> ControllerConfig:
+def read_tables(path=None) -> dict:
+    """The file's tables as read, not yet checked (default config/controller.toml)."""
     from host.textfile import load_toml
 
     path = pathlib.Path(path) if path else DEFAULT_PATH
-    return config_from_dict(load_toml(path, str(path), ControllerConfigError), str(path))
+    return load_toml(path, str(path), ControllerConfigError)
+
+
+def load_controller_config(path=None) -> ControllerConfig:
+    return config_from_dict(read_tables(path), str(path or DEFAULT_PATH))

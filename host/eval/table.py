@@ -65,13 +65,12 @@ def ratios(rows: list[dict], disturbances, focus: str = "fapc") -> list[dict]:
             seeds = sorted(set(mine["rms_by_seed"]).intersection(*(o["rms_by_seed"] for o in others)))
             if not seeds:
                 continue
-            best = min(others, key=lambda r: statistics.fmean(r["rms_by_seed"][s] for s in seeds))
-            ratio, low, high = ratio_interval([mine["rms_by_seed"][s] for s in seeds],
-                                              *([o["rms_by_seed"][s] for s in seeds] for o in others))
+            runs = {r["controller"]: [r["rms_by_seed"][s] for s in seeds] for r in (mine, *others)}
+            best = min((o["controller"] for o in others), key=lambda c: statistics.fmean(runs[c]))
+            ratio, low, high = ratio_interval(runs[focus], *(runs[o["controller"]] for o in others))
             out.append(dict(scenario=scenario, disturbance=d, controller=focus,
-                            rms_xtrack_cm=statistics.fmean(mine["rms_by_seed"][s] for s in seeds),
-                            best_baseline=best["controller"],
-                            best_rms_xtrack_cm=statistics.fmean(best["rms_by_seed"][s] for s in seeds),
+                            rms_xtrack_cm=statistics.fmean(runs[focus]), best_baseline=best,
+                            best_rms_xtrack_cm=statistics.fmean(runs[best]),
                             ratio=ratio, ratio_low=low, ratio_high=high, seeds=len(seeds)))
     return out
 

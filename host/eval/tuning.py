@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from host.control.config import DEFAULT_PATH, config_from_dict
+from host.control.config import DEFAULT_PATH, config_from_dict, flatten, read_tables
 
 # key -> (low, high, log scale, integer). Each controller's own keys (the ones only it reads,
 # host/control/*.py); every range lies within config.py's and holds the hand-set value.
@@ -77,12 +77,8 @@ class TuningResult:
 
 
 def base_data(path=None) -> dict:
-    """The config file as nested tables (the hand-set values)."""
-    from host.control.config import ControllerConfigError
-    from host.textfile import load_toml
-
-    path = path or DEFAULT_PATH
-    return load_toml(path, str(path), ControllerConfigError)
+    """The config file as nested tables (the values the search starts from)."""
+    return read_tables(path)
 
 
 def with_values(data: dict, values: dict) -> dict:
@@ -98,18 +94,11 @@ def load_tuned(overlay_path, controller: str, base_path=None):
     """The base config (default config/controller.toml) with `controller`'s tuned overlay laid over
     it; ControllerConfigError (one line) if the overlay holds a key outside the controller's search."""
     from host.control.config import ControllerConfigError
-    from host.textfile import load_toml
 
-    overlay = load_toml(overlay_path, str(overlay_path), ControllerConfigError)
-    values = {}
-    for table, body in overlay.items():
-        if not isinstance(body, dict):
-            raise ControllerConfigError(f"{overlay_path}: {table} must be a table")
-        for name, value in body.items():
-            key = f"{table}.{name}"
-            if key not in SEARCH_SPACES.get(controller, {}):
-                raise ControllerConfigError(f"{overlay_path}: {key} is not one of {controller}'s tuned keys")
-            values[key] = value
+    values = flatten(read_tables(overlay_path), str(overlay_path))
+    for key in values:
+        if key not in SEARCH_SPACES.get(controller, {}):
+            raise ControllerConfigError(f"{overlay_path}: {key} is not one of {controller}'s tuned keys")
     return config_from_dict(with_values(base_data(base_path), values), f"{base_path or DEFAULT_PATH} + {overlay_path}")
 
 
